@@ -28,15 +28,13 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from lash_cli.buffers import TrajectoryBuffer  # noqa: E402
-from lash_cli.envs import EnvConfig, enumerate_states, make_env  # noqa: E402
-from lash_cli.laplacian import (  # noqa: E402
-    Encoder,
-    LaplacianConfig,
-    eigenvalue_groups,
-    exact_eigenvectors,
-    quality,
-    train_laplacian,
-)
+from lash_cli.envs.config import EnvConfig  # noqa: E402
+from lash_cli.envs.graph import enumerate_states  # noqa: E402
+from lash_cli.envs.minigrid_env import make_env  # noqa: E402
+from lash_cli.laplacian.config import LaplacianConfig  # noqa: E402
+from lash_cli.laplacian.encoder import Encoder  # noqa: E402
+from lash_cli.laplacian.exact import eigenvalue_groups, exact_eigenvectors, quality  # noqa: E402
+from lash_cli.laplacian.trainer import train_laplacian  # noqa: E402
 
 OVERRIDABLE = (
     "steps",

@@ -19,7 +19,8 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from lash_cli.envs import EnvConfig, make_env
+from lash_cli.envs.config import EnvConfig
+from lash_cli.envs.minigrid_env import make_env
 from lash_cli.explore import GreedyExplorer, RandomExplorer, coverage, explore
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker

@@ -3,6 +3,8 @@
 import csv
 import json
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -137,3 +139,35 @@ def test_two_seed_joblib_multirun(run_lash, tmp_path):
     seeds = [json.loads((p / "metrics.json").read_text())["seed"] for p in runs]
     assert seeds == [0, 1]
     assert all((p / "dag" / "manifest.json").is_file() for p in runs)
+
+
+REFUSED_BEFORE_TORCH = [
+    ("discover", "levels=0"),
+    ("discover", "option_length=0"),
+    ("discover", "laplacian.d=1"),
+    ("discover", "explorer=greedy", "explorer.epsilon=2"),
+    ("discover", "env.max_steps=0"),
+    ("discover", "skills.epsilon_end=-0.1"),
+    ("solve", "budget=-5"),
+    ("solve", "train.eval_epsilon=2"),
+    ("baseline", "baseline=dqn", "agent.gamma=0"),
+    ("baseline", "baseline=rnd", "baseline.lr=-1"),
+    ("baseline", "baseline=dceo", "baseline.termination=0"),
+]
+
+
+@pytest.mark.parametrize("args", REFUSED_BEFORE_TORCH, ids=" ".join)
+def test_bad_values_are_refused_before_torch_or_minigrid_is_imported(tmp_path, args):
+    """The schema is torch-free, so a bad value costs Python, Hydra and a compose: under a
+    second (docs/reliability.md times it), where importing torch alone takes about one."""
+    probe = (
+        "import sys; from lash_cli.cli import main; "
+        f"rc = main({list(args)!r} + ['hydra.run.dir={tmp_path / 'run'}']); "
+        "heavy = sorted(m for m in ('torch', 'minigrid', 'scipy') if m in sys.modules); "
+        "print(rc, heavy)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, cwd=tmp_path
+    )
+    assert out.stdout.strip() == "2 []", out.stdout + out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1, out.stderr

@@ -155,7 +155,8 @@ def test_bad_task_input_is_one_line_and_overwrites_nothing(run_lash, tmp_path, d
 
 
 def test_options_with_an_empty_dag_is_refused(run_lash, tmp_path):
-    from lash_cli.envs import EnvConfig, make_env
+    from lash_cli.envs.config import EnvConfig
+    from lash_cli.envs.minigrid_env import make_env
     from lash_cli.skills.dag import SkillDAG
     from lash_cli.skills.storage import save_dag
 

@@ -8,7 +8,7 @@ from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf
 
 from lash_cli.commands import config_dir
-from lash_cli.discovery import DiscoverConfig
+from lash_cli.schema import DiscoverConfig
 
 ROOT = config_dir()
 

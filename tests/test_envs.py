@@ -12,7 +12,9 @@ from minigrid.core.grid import Grid
 from minigrid.envs import DoorKeyEnv, FourRoomsEnv
 from minigrid.minigrid_env import MiniGridEnv
 
-from lash_cli.envs import ENV_NAMES, EnvConfig, LashEnv, enumerate_states, make_env
+from lash_cli.envs.config import ENV_NAMES, EnvConfig
+from lash_cli.envs.graph import enumerate_states
+from lash_cli.envs.minigrid_env import LashEnv, make_env
 from lash_cli.errors import ConfigError
 
 RIGHT, DOWN, LEFT, UP, PICKUP, TOGGLE = range(6)

@@ -12,20 +12,17 @@ import torch
 
 from lash_cli.buffers import TrajectoryBuffer
 from lash_cli.errors import ConfigError
-from lash_cli.laplacian import (
-    Encoder,
-    LaplacianConfig,
-    allo_dual_step,
-    allo_loss,
+from lash_cli.laplacian.config import LaplacianConfig
+from lash_cli.laplacian.encoder import Encoder
+from lash_cli.laplacian.exact import (
     eigenvalue_groups,
     exact_eigenvectors,
-    ggdo_coefficients,
-    ggdo_loss,
     per_vector_cosine,
     quality,
     subspace_overlap,
-    train_laplacian,
 )
+from lash_cli.laplacian.objectives import allo_dual_step, allo_loss, ggdo_coefficients, ggdo_loss
+from lash_cli.laplacian.trainer import train_laplacian
 
 
 def t(rows: list[list[float]]) -> torch.Tensor:

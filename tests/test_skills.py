@@ -8,10 +8,12 @@ import pytest
 import torch
 
 from lash_cli.agents.dqn import QNetwork
-from lash_cli.envs import EnvConfig, enumerate_states, make_env
+from lash_cli.envs.config import EnvConfig
+from lash_cli.envs.graph import enumerate_states
+from lash_cli.envs.minigrid_env import make_env
 from lash_cli.errors import ConfigError
 from lash_cli.explore import GreedyExplorer, RandomExplorer, explore, make_explorer
-from lash_cli.laplacian import Encoder
+from lash_cli.laplacian.encoder import Encoder
 from lash_cli.skills.dag import Level, Skill, SkillDAG
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.learner import EigenPurpose, choose_eigenvectors

@@ -7,7 +7,8 @@ import torch
 from lash_cli.agents.dqn import DQNConfig
 from lash_cli.agents.task import DQNAgent, TrainConfig
 from lash_cli.buffers import PrioritizedReplayBuffer, SumTree
-from lash_cli.envs import EnvConfig, make_env
+from lash_cli.envs.config import EnvConfig
+from lash_cli.envs.minigrid_env import make_env
 from lash_cli.errors import ConfigError
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.storage import DAGError, read_manifest, save_dag

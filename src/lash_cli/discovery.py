@@ -10,19 +10,18 @@ from __future__ import annotations
 import csv
 import io
 import time
-from collections.abc import Mapping
-from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 import torch
 
-from lash_cli.agents.dqn import DQNConfig
 from lash_cli.buffers import TrajectoryBuffer
-from lash_cli.envs import EnvConfig, StateGraph, enumerate_states, make_env
-from lash_cli.errors import ConfigError, RunError, reject_unknown_keys, typed
+from lash_cli.envs.graph import StateGraph, enumerate_states
+from lash_cli.envs.minigrid_env import make_env
+from lash_cli.errors import RunError
 from lash_cli.explore import coverage, explore, make_explorer
-from lash_cli.laplacian import LaplacianConfig, quality, train_laplacian
+from lash_cli.laplacian.exact import quality
+from lash_cli.laplacian.trainer import train_laplacian
 from lash_cli.runs import (
     CHECKPOINT,
     Run,
@@ -31,97 +30,17 @@ from lash_cli.runs import (
     resumable,
     write_checkpoint,
 )
+from lash_cli.schema import DiscoverConfig
 from lash_cli.skills.dag import Level, Skill, SkillDAG
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.learner import (
     EigenPurpose,
-    SkillLearningConfig,
     choose_eigenvectors,
     learn_skills,
     one_step_scales,
 )
 from lash_cli.skills.stats import skill_stats
 from lash_cli.skills.storage import load_dag, save_dag
-
-
-@dataclass
-class DiscoverConfig:
-    env: EnvConfig
-    laplacian: LaplacianConfig
-    agent: DQNConfig
-    skills: SkillLearningConfig
-    explorer: dict[str, Any]
-    seed: int = 0
-    levels: int = 3
-    skills_per_level: int = 4
-    explore_steps: int = 30_000  # E: primitive steps of exploration per level
-    max_node_steps: int = 1_000  # cap on primitive steps of one node execution
-    max_correlation: float = 0.9  # skip eigenvectors this correlated with a DAG skill's
-    trajectory_capacity: int = 500_000  # states kept for the Laplacian (all levels' data)
-    eval_starts: int = 32  # start states per skill for its stats
-    resume: bool = False  # continue the run folder's checkpoint from its last completed level
-
-    @classmethod
-    def from_mapping(cls, m: Mapping[str, Any]) -> DiscoverConfig:
-        """Validate every user-facing key before any work starts."""
-        m = {**m, **typed(cls, m, "")}
-        if not isinstance(m["option_length"], int) or isinstance(m["option_length"], bool):
-            raise ConfigError(
-                f"option_length={m['option_length']!r} is invalid: must be an integer >= 1"
-            )
-        if int(m["levels"]) < 1:
-            raise ConfigError(f"levels={m['levels']} is invalid: must be an integer >= 1")
-        skills_map = dict(m["skills"])
-        if int(m["option_length"]) < 1:
-            raise ConfigError(
-                f"option_length={m['option_length']} is invalid: must be an integer >= 1"
-            )
-        skill_keys = {f.name for f in fields(SkillLearningConfig)} - {"option_length"}
-        reject_unknown_keys(skills_map, skill_keys, "skills")
-        skills_map["option_length"] = m["option_length"]
-        skills = SkillLearningConfig(**typed(SkillLearningConfig, skills_map, "skills"))
-        if skills.network not in ("multihead", "separate"):
-            raise ConfigError(
-                f"skills.network={skills.network!r} is unknown: allowed multihead, separate"
-            )
-        for key in ("explore_mix", "epsilon_start", "epsilon_end", "epsilon_fraction"):
-            value = getattr(skills, key)
-            if not 0 <= value <= 1:
-                raise ConfigError(f"skills.{key}={value} is invalid: must be in [0, 1]")
-        if skills.steps < 0:
-            raise ConfigError(f"skills.steps={skills.steps} is invalid: must be >= 0")
-        env = EnvConfig.from_mapping(m["env"])
-        lap = LaplacianConfig.from_mapping(m["laplacian"])
-        n = int(m["skills_per_level"])
-        if not 1 <= n <= 2 * (lap.d - 1):
-            raise ConfigError(
-                f"skills_per_level={n} is invalid: must be in 1..{2 * (lap.d - 1)} "
-                f"(2 signs × the d-1={lap.d - 1} non-constant eigenvectors of laplacian.d={lap.d})"
-            )
-        make_explorer(m["explorer"])  # validates
-        cfg = cls(
-            env=env,
-            laplacian=lap,
-            agent=DQNConfig.from_mapping(m["agent"]),
-            skills=skills,
-            explorer=dict(m["explorer"]),
-            seed=int(m["seed"]),
-            levels=int(m["levels"]),
-            skills_per_level=n,
-            explore_steps=int(m["explore_steps"]),
-            max_node_steps=int(m["max_node_steps"]),
-            max_correlation=float(m["max_correlation"]),
-            trajectory_capacity=int(m["trajectory_capacity"]),
-            eval_starts=int(m["eval_starts"]),
-            resume=bool(m.get("resume", False)),
-        )
-        for key in ("explore_steps", "eval_starts"):
-            if getattr(cfg, key) < 0:
-                raise ConfigError(f"{key}={getattr(cfg, key)} is invalid: must be >= 0")
-        for key in ("max_node_steps", "trajectory_capacity"):
-            if getattr(cfg, key) < 2:
-                raise ConfigError(f"{key}={getattr(cfg, key)} is invalid: must be >= 2")
-        return cfg
 
 
 def eigenvectors_csv(graph: StateGraph, f: np.ndarray) -> str:

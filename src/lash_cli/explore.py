@@ -12,11 +12,9 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from lash_cli.errors import ConfigError
+from lash_cli.schema import explorer_settings
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
-
-EXPLORERS = ("greedy", "random")
 
 
 class Explorer(Protocol):
@@ -42,15 +40,10 @@ class GreedyExplorer:
 
 
 def make_explorer(cfg: Mapping[str, Any]) -> Explorer:
-    name = cfg.get("name")
-    if name == "random":
-        return RandomExplorer()
-    if name == "greedy":
-        eps = float(cfg.get("epsilon", 0.1))
-        if not 0 <= eps <= 1:
-            raise ConfigError(f"explorer.epsilon={eps} is invalid: must be in [0, 1]")
-        return GreedyExplorer(epsilon=eps)
-    raise ConfigError(f"explorer.name={name!r} is unknown: allowed {', '.join(EXPLORERS)}")
+    settings = explorer_settings(cfg)
+    if settings["name"] == "greedy":
+        return GreedyExplorer(epsilon=settings["epsilon"])
+    return RandomExplorer()
 
 
 def explore(

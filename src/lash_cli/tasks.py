@@ -8,22 +8,23 @@ policy and writes metrics.json, figures and TensorBoard scalars (CleanRL's tag n
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
 
-from lash_cli.agents.dceo import DCEOAgent, DCEOConfig
-from lash_cli.agents.dqn import DQNConfig
-from lash_cli.agents.rnd import RND, RNDConfig
-from lash_cli.agents.task import DQNAgent, RandomAgent, TaskAgent, TrainConfig
-from lash_cli.envs import EnvConfig, LashEnv, StateGraph, enumerate_states, make_env
-from lash_cli.errors import ConfigError, RunError, typed
+from lash_cli.agents.dceo import DCEOAgent
+from lash_cli.agents.rnd import RND
+from lash_cli.agents.task import DQNAgent, RandomAgent, TaskAgent
+from lash_cli.envs.config import EnvConfig
+from lash_cli.envs.graph import StateGraph, enumerate_states
+from lash_cli.envs.minigrid_env import LashEnv, make_env
+from lash_cli.errors import ConfigError, RunError
 from lash_cli.report.figures import grid_figure, save_figure, visits_array
 from lash_cli.runs import (
     CHECKPOINT,
@@ -34,98 +35,34 @@ from lash_cli.runs import (
     resumable,
     write_checkpoint,
 )
+from lash_cli.schema import TaskRunConfig
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.storage import MANIFEST, DAGError, load_dag, read_manifest
 from lash_cli.state import rng_state, set_rng_state
 
-BASELINES = ("dqn", "rnd", "dceo", "random")
-ACTION_SETS = ("augmented", "options", "primitives")
-MODES = ("dqn", "random_walk")
 LAYOUT_FIELDS = ("name", "size", "layout_seed", "start", "goal", "key", "door")
 """Env-spec fields that must agree between a DAG and the env it is used on."""
 
 
-@dataclass
-class TaskRunConfig:
-    """A validated solve or baseline run."""
-
-    command: str
-    method: str  # lash | lash_random_walk | dqn | rnd | dceo | random
-    env: EnvConfig
-    agent: DQNConfig
-    train: TrainConfig
-    seed: int
-    budget: int
-    actions: str = "primitives"
-    dag: Path | None = None
-    dag_levels: int | None = None  # use the skills of levels 1..dag_levels
-    rnd: RNDConfig | None = None
-    dceo: DCEOConfig | None = None
-    resume: bool = False  # continue the run folder's checkpoint
-
-    @classmethod
-    def from_mapping(cls, m: Mapping[str, Any]) -> TaskRunConfig:
-        """Validate every key and resolve the DAG before any work starts."""
-        command = str(m["command"])
-        m = {**m, **typed(cls, {k: m[k] for k in ("seed", "budget", "resume") if k in m}, "")}
-        budget = m["budget"]
-        if isinstance(budget, bool) or not isinstance(budget, int) or budget < 1:
-            raise ConfigError(f"budget={budget!r} is invalid: must be an integer >= 1 (env steps)")
-        env = EnvConfig.from_mapping(m["env"])
-        common: dict[str, Any] = {
-            "command": command,
-            "env": env,
-            "agent": DQNConfig.from_mapping(m["agent"]),
-            "train": TrainConfig.from_mapping(m["train"]),
-            "seed": int(m["seed"]),
-            "budget": budget,
-            "resume": bool(m.get("resume", False)),
-        }
-        if command == "baseline":
-            b = m["baseline"]
-            name = b.get("name")
-            if name not in BASELINES:
-                raise ConfigError(f"baseline={name!r} is unknown: allowed {', '.join(BASELINES)}")
-            extra: dict[str, Any] = {}
-            if name == "rnd":
-                extra["rnd"] = RNDConfig.from_mapping(b)
-            elif name == "dceo":
-                extra["dceo"] = DCEOConfig.from_mapping(b)
-            elif len(b) > 1:
-                raise ConfigError(
-                    f"baseline {name} takes no settings, got {sorted(set(b) - {'name'})}"
-                )
-            return cls(method=name, **common, **extra)
-        s = m["solve"]
-        actions, mode, levels = s["actions"], s["mode"], s["levels"]
-        if actions not in ACTION_SETS:
-            raise ConfigError(
-                f"solve.actions={actions!r} is unknown: allowed {', '.join(ACTION_SETS)}"
-            )
-        if mode not in MODES:
-            raise ConfigError(f"solve.mode={mode!r} is unknown: allowed {', '.join(MODES)}")
-        if levels is not None and (
-            isinstance(levels, bool) or not isinstance(levels, int) or levels < 1
-        ):
-            raise ConfigError(
-                f"solve.levels={levels!r} is invalid: must be an integer >= 1 or null (all)"
-            )
-        folder = resolve_dag(str(m["dag"]), env, Path(str(m["runs_root"])))
-        manifest = read_manifest(folder)
-        check_dag_fits(manifest, make_env(env, reward_free=False), folder)
-        n_levels = len(manifest["levels"])
-        if levels is not None and levels > n_levels:
-            raise ConfigError(
-                f"solve.levels={levels} is invalid: the DAG {folder} has {n_levels} level(s)"
-            )
-        n_skills = sum(len(lv["skills"]) for lv in manifest["levels"][: levels or n_levels])
-        if actions == "options" and n_skills == 0:
-            raise ConfigError(f"solve.actions=options needs skills, but the DAG {folder} has none")
-        method = "lash" if mode == "dqn" else "lash_random_walk"
-        return cls(
-            method=method, actions=actions, dag=folder, dag_levels=levels or n_levels, **common
+def locate_dag(cfg: TaskRunConfig) -> TaskRunConfig:
+    """Solve's DAG: find it (:func:`resolve_dag`), refuse one from another MDP and check that
+    ``solve.levels`` and the action set fit it, all before any work starts. Baselines pass."""
+    if cfg.dag_spec is None:
+        return cfg
+    folder = resolve_dag(cfg.dag_spec, cfg.env, cfg.runs_root)
+    manifest = read_manifest(folder)
+    check_dag_fits(manifest, make_env(cfg.env, reward_free=False), folder)
+    n_levels = len(manifest["levels"])
+    levels = cfg.dag_levels or n_levels
+    if levels > n_levels:
+        raise ConfigError(
+            f"solve.levels={levels} is invalid: the DAG {folder} has {n_levels} level(s)"
         )
+    n_skills = sum(len(lv["skills"]) for lv in manifest["levels"][:levels])
+    if cfg.actions == "options" and n_skills == 0:
+        raise ConfigError(f"solve.actions=options needs skills, but the DAG {folder} has none")
+    return dataclasses.replace(cfg, dag=folder, dag_levels=levels)
 
 
 def resolve_dag(value: str, env: EnvConfig, runs_root: Path) -> Path:

@@ -9,18 +9,16 @@ agent is primitive DQN on the extrinsic reward; all networks learn from one repl
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 import torch
 
-from lash_cli.agents.dqn import DQN, DQNConfig
-from lash_cli.agents.task import DQNAgent, TrainConfig
+from lash_cli.agents.dqn import DQN
+from lash_cli.agents.task import DQNAgent
 from lash_cli.buffers import Batch, TrajectoryBuffer
-from lash_cli.errors import ConfigError, reject_unknown_keys, typed
-from lash_cli.laplacian import LaplacianConfig, LaplacianLearner, build_encoder
+from lash_cli.laplacian.trainer import LaplacianLearner, build_encoder
+from lash_cli.schema import DCEOConfig, DQNConfig, TrainConfig
 from lash_cli.skills.execute import Outcome
 from lash_cli.state import (
     load_module,
@@ -30,35 +28,6 @@ from lash_cli.state import (
     rng_state,
     set_rng_state,
 )
-
-
-@dataclass
-class DCEOConfig:
-    option_prob: float = 0.9  # P(start an option | exploring)
-    termination: float = 0.1  # per-step option termination probability (mean duration 10)
-    option_gamma: float = 0.99  # discount of the option learners
-    option_epsilon: float = 0.01  # ε of an executing option's greedy policy (DCEO's)
-    laplacian_every: int = 2  # DQN updates per Laplacian gradient step
-    trajectory_capacity: int = 200_000  # states kept for the representation
-    laplacian: LaplacianConfig | None = None
-
-    @classmethod
-    def from_mapping(cls, m: Mapping[str, Any], prefix: str = "baseline") -> DCEOConfig:
-        values = {k: v for k, v in m.items() if k != "name"}
-        reject_unknown_keys(values, (f.name for f in fields(cls)), prefix)
-        lap = LaplacianConfig.from_mapping(values.pop("laplacian", {}))
-        cfg = cls(**typed(cls, values, prefix), laplacian=lap)
-        for key, ok, rule in (
-            ("option_prob", 0 <= cfg.option_prob <= 1, "in [0, 1]"),
-            ("termination", 0 < cfg.termination <= 1, "in (0, 1]"),
-            ("option_gamma", 0 < cfg.option_gamma <= 1, "in (0, 1]"),
-            ("option_epsilon", 0 <= cfg.option_epsilon <= 1, "in [0, 1]"),
-            ("laplacian_every", cfg.laplacian_every >= 1, ">= 1"),
-            ("trajectory_capacity", cfg.trajectory_capacity >= 2, ">= 2"),
-        ):
-            if not ok:
-                raise ConfigError(f"{prefix}.{key}={getattr(cfg, key)} is invalid: must be {rule}")
-        return cfg
 
 
 class DCEOAgent:

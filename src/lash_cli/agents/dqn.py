@@ -5,80 +5,17 @@ Skills (one head per skill of a level), `solve` and the baselines all train thro
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, fields
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 import torch
 from torch import nn
 
-from lash_cli.buffers import REPLAYS, Batch, ReplayBuffer, make_replay
-from lash_cli.errors import ConfigError, check_finite, reject_unknown_keys, typed
+from lash_cli.buffers import Batch
+from lash_cli.errors import check_finite
+from lash_cli.schema import DQNConfig
 from lash_cli.state import load_module, load_optimizer, module_arrays, optimizer_state
-
-
-@dataclass
-class DQNConfig:
-    hidden: tuple[int, ...] = (256, 256)  # MLP widths of the Q network
-    lr: float = 5e-4  # Adam learning rate
-    gamma: float = 0.99  # discount per primitive step
-    batch_size: int = 128  # minibatch size per gradient step
-    buffer_size: int = 100_000  # replay capacity in decisions
-    learning_starts: int = 1_000  # decisions stored before the first update
-    train_freq: int = 4  # decisions between gradient steps
-    target_update: int = 500  # gradient steps between hard target-network copies
-    double: bool = True  # double DQN: online net picks, target net evaluates
-    max_grad_norm: float = 10.0  # gradient clipping
-    replay: str = "prioritized"  # prioritized (Schaul et al., as the paper) | uniform
-    per_alpha: float = 0.6  # prioritized replay: P(i) ∝ (|δ_i| + ε)^α
-    per_beta: float = 0.4  # importance-weight exponent, annealed linearly to 1 over the run
-
-    @classmethod
-    def from_mapping(cls, m: Mapping[str, Any], prefix: str = "agent") -> DQNConfig:
-        reject_unknown_keys(m, (f.name for f in fields(cls)), prefix)
-        cfg = cls(**typed(cls, m, prefix))
-        checks = {
-            "lr": cfg.lr > 0,
-            "gamma": 0 < cfg.gamma <= 1,
-            "batch_size": cfg.batch_size >= 1,
-            "buffer_size": cfg.buffer_size >= cfg.batch_size,
-            "learning_starts": cfg.learning_starts >= 0,
-            "train_freq": cfg.train_freq >= 1,
-            "target_update": cfg.target_update >= 1,
-            "hidden": len(cfg.hidden) >= 1 and all(h >= 1 for h in cfg.hidden),
-            "replay": cfg.replay in REPLAYS,
-            "per_alpha": 0 <= cfg.per_alpha <= 1,
-            "per_beta": 0 <= cfg.per_beta <= 1,
-        }
-        allowed = {
-            "lr": "> 0",
-            "gamma": "in (0, 1]",
-            "batch_size": ">= 1",
-            "buffer_size": f">= batch_size ({cfg.batch_size})",
-            "learning_starts": ">= 0",
-            "train_freq": ">= 1",
-            "target_update": ">= 1",
-            "hidden": "a non-empty list of positive widths",
-            "replay": f"one of {', '.join(REPLAYS)}",
-            "per_alpha": "in [0, 1]",
-            "per_beta": "in [0, 1]",
-        }
-        for key, ok in checks.items():
-            if not ok:
-                raise ConfigError(
-                    f"{prefix}.{key}={getattr(cfg, key)!r} is invalid: must be {allowed[key]}"
-                )
-        return cfg
-
-    def make_replay(self, obs_dim: int, n_heads: int = 1) -> ReplayBuffer:
-        return make_replay(
-            self.replay,
-            self.buffer_size,
-            obs_dim,
-            n_heads,
-            {"alpha": self.per_alpha, "beta": self.per_beta},
-        )
 
 
 def mlp(in_dim: int, hidden: Sequence[int], out_dim: int) -> nn.Sequential:

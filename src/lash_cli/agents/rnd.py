@@ -7,8 +7,6 @@ With DQN the bonus is recomputed when a batch is replayed, so stale novelty is n
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -16,34 +14,8 @@ import torch
 
 from lash_cli.agents.dqn import mlp
 from lash_cli.buffers import Batch
-from lash_cli.errors import ConfigError, reject_unknown_keys, typed
+from lash_cli.schema import RNDConfig
 from lash_cli.state import load_module, load_optimizer, module_arrays, optimizer_state
-
-
-@dataclass
-class RNDConfig:
-    hidden: tuple[int, ...] = (256, 256)  # MLP widths of target and predictor
-    out_dim: int = 64  # embedding size
-    lr: float = 1e-4  # predictor Adam learning rate (CleanRL's)
-    int_coef: float = 1.0  # weight of the normalised bonus against the extrinsic reward
-    int_gamma: float = 0.99  # discount of the intrinsic return whose std normalises the bonus
-    obs_clip: float = 5.0  # normalised observations are clipped to ±obs_clip
-
-    @classmethod
-    def from_mapping(cls, m: Mapping[str, Any], prefix: str = "baseline") -> RNDConfig:
-        values = {k: v for k, v in m.items() if k != "name"}
-        reject_unknown_keys(values, (f.name for f in fields(cls)), prefix)
-        cfg = cls(**typed(cls, values, prefix))
-        for key, ok, rule in (
-            ("out_dim", cfg.out_dim >= 1, ">= 1"),
-            ("lr", cfg.lr > 0, "> 0"),
-            ("int_coef", cfg.int_coef >= 0, ">= 0"),
-            ("int_gamma", 0 <= cfg.int_gamma < 1, "in [0, 1)"),
-            ("obs_clip", cfg.obs_clip > 0, "> 0"),
-        ):
-            if not ok:
-                raise ConfigError(f"{prefix}.{key}={getattr(cfg, key)} is invalid: must be {rule}")
-        return cfg
 
 
 class RunningMeanStd:

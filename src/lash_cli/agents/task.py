@@ -6,49 +6,14 @@ the dqn/rnd baselines (through the one DQN core); :class:`RandomAgent` is the ra
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass, fields
 from typing import Any, Protocol
 
 import numpy as np
 
-from lash_cli.agents.dqn import DQN, DQNConfig
+from lash_cli.agents.dqn import DQN
 from lash_cli.buffers import Batch, PrioritizedReplayBuffer
-from lash_cli.errors import ConfigError, reject_unknown_keys, typed
+from lash_cli.schema import DQNConfig, TrainConfig
 from lash_cli.skills.execute import Outcome
-
-
-@dataclass
-class TrainConfig:
-    """The task phase's schedule and evaluation, shared by solve and every baseline."""
-
-    epsilon_start: float = 1.0  # ε-greedy over the action set, linear from ...
-    epsilon_end: float = 0.05  # ... to ...
-    exploration_fraction: float = 0.5  # ... over this share of the budget (CleanRL's default)
-    eval_episodes: int = 20  # episodes of the final policy
-    eval_epsilon: float = 0.05  # ε of the final policy's evaluation (CleanRL's evaluate)
-    max_node_steps: int = 1_000  # cap on the primitive steps of one node execution
-    log_every: int = 100  # gradient steps between loss scalars
-
-    @classmethod
-    def from_mapping(cls, m: Mapping[str, Any], prefix: str = "train") -> TrainConfig:
-        reject_unknown_keys(m, (f.name for f in fields(cls)), prefix)
-        cfg = cls(**typed(cls, m, prefix))
-        for key in ("epsilon_start", "epsilon_end", "exploration_fraction", "eval_epsilon"):
-            if not 0 <= getattr(cfg, key) <= 1:
-                raise ConfigError(
-                    f"{prefix}.{key}={getattr(cfg, key)} is invalid: must be in [0, 1]"
-                )
-        for key, low in (("eval_episodes", 0), ("max_node_steps", 1), ("log_every", 1)):
-            if getattr(cfg, key) < low:
-                raise ConfigError(
-                    f"{prefix}.{key}={getattr(cfg, key)} is invalid: must be >= {low}"
-                )
-        return cfg
-
-    def epsilon(self, step: int, budget: int) -> float:
-        frac = min(1.0, step / max(1.0, self.exploration_fraction * budget))
-        return self.epsilon_start + frac * (self.epsilon_end - self.epsilon_start)
 
 
 class TaskAgent(Protocol):

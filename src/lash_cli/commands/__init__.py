@@ -102,12 +102,12 @@ def set_threads(setting: int) -> None:
     """Apply ``torch_threads``. One is the default: on the 2-core reference machine two threads
     cut a Laplacian step from 12.5 to 8.2 ms when idle, but slowed it 10x or more whenever any
     other process shared a core (docs/RESULTS.md); one thread degrades gracefully."""
-    import torch
-
     from lash_cli.errors import ConfigError
 
     if isinstance(setting, bool) or not isinstance(setting, int) or setting < 1:
         raise ConfigError(f"torch_threads={setting!r} is invalid: must be an integer >= 1")
+    import torch
+
     torch.set_num_threads(setting)
     # Same seed and config, same numbers: refuse any nondeterministic kernel (none is used on
     # CPU today; this keeps it so).

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import hydra
 from omegaconf import DictConfig
 from rich.console import Console
@@ -16,7 +18,9 @@ from lash_cli.commands import (
     user_errors,
 )
 from lash_cli.errors import stop_on_signals
-from lash_cli.skills.dag import SkillDAG
+
+if TYPE_CHECKING:
+    from lash_cli.skills.dag import SkillDAG
 
 
 def summary_table(dag: SkillDAG) -> Table:
@@ -43,14 +47,16 @@ def summary_table(dag: SkillDAG) -> Table:
 
 @hydra.main(config_path=CONFIG_DIR, config_name="discover", version_base="1.3")
 def app(cfg: DictConfig) -> None:
-    from lash_cli.discovery import DiscoverConfig, discover
-    from lash_cli.runs import Run
+    from lash_cli.schema import DiscoverConfig
 
     stop_on_signals()
     plain = to_plain(cfg)
     with user_errors("discover"):
-        dcfg = DiscoverConfig.from_mapping(plain)
+        dcfg = DiscoverConfig.from_mapping(plain)  # before torch is imported: under a second
         set_threads(plain["torch_threads"])
+    from lash_cli.discovery import discover
+    from lash_cli.runs import Run
+
     console = Console(stderr=False)
     run_dir = output_dir()
     print_config(console, plain, run_dir / "config.yaml")

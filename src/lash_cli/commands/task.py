@@ -34,14 +34,18 @@ def summary_table(metrics: dict[str, Any]) -> Table:
 
 
 def task_app(command: str, cfg: DictConfig) -> None:
-    from lash_cli.runs import Run
-    from lash_cli.tasks import TaskRunConfig, run_task
+    from lash_cli.schema import TaskRunConfig
 
     stop_on_signals()
     plain = to_plain(cfg)
     with user_errors(command):
-        tcfg = TaskRunConfig.from_mapping(plain)
+        tcfg = TaskRunConfig.from_mapping(plain)  # before torch is imported: under a second
         set_threads(plain["torch_threads"])
+        from lash_cli.tasks import locate_dag, run_task
+
+        tcfg = locate_dag(tcfg)
+    from lash_cli.runs import Run
+
     console = Console()
     run_dir = output_dir()
     print_config(console, plain, run_dir / "config.yaml")

@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from lash_cli.envs import StateGraph  # noqa: E402
+from lash_cli.envs.graph import StateGraph  # noqa: E402
 
 
 def _panels(graph: StateGraph) -> list[tuple[str, np.ndarray]]:

@@ -13,7 +13,9 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from lash_cli.envs import EnvConfig, StateGraph, enumerate_states, make_env
+from lash_cli.envs.config import EnvConfig
+from lash_cli.envs.graph import StateGraph, enumerate_states
+from lash_cli.envs.minigrid_env import make_env
 from lash_cli.explore import RandomExplorer, explore
 from lash_cli.report.figures import _panels, cell_grid, plt
 from lash_cli.skills.dag import SkillDAG

@@ -10,7 +10,7 @@ import numpy as np
 import torch
 
 from lash_cli.agents.dqn import QNetwork
-from lash_cli.laplacian import Encoder
+from lash_cli.laplacian.encoder import Encoder
 
 
 @dataclass

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from lash_cli.buffers import TrajectoryBuffer
-from lash_cli.envs import LashEnv
+from lash_cli.envs.minigrid_env import LashEnv
 from lash_cli.skills.dag import SkillDAG
 
 # (obs, node, next_obs, primitive steps, discounted reward, terminated)

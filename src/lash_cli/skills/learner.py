@@ -9,29 +9,18 @@ uniformly chosen new skill ε-greedily for ``option_length`` decisions."""
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import torch
 
-from lash_cli.agents.dqn import DQN, DQNConfig
+from lash_cli.agents.dqn import DQN
 from lash_cli.buffers import TrajectoryBuffer
 from lash_cli.explore import Explorer
-from lash_cli.laplacian import Encoder
+from lash_cli.laplacian.encoder import Encoder
+from lash_cli.schema import DQNConfig, SkillLearningConfig
 from lash_cli.skills.execute import Walker
 
 Log = Callable[[str, float, int], None]
-
-
-@dataclass
-class SkillLearningConfig:
-    steps: int = 25_000  # S: primitive env steps of behaviour per level
-    option_length: int = 5  # L: decisions per skill execution
-    network: str = "multihead"  # multihead: one network per level | separate: one DQN per skill
-    explore_mix: float = 0.1  # ε of Alg. 3: share of decisions taken by the explorer
-    epsilon_start: float = 1.0  # ε-greedy of the followed skill, annealed linearly ...
-    epsilon_end: float = 0.05  # ... to this value ...
-    epsilon_fraction: float = 0.5  # ... over this share of the steps
 
 
 class EigenPurpose:

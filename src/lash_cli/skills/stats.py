@@ -14,7 +14,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from lash_cli.envs import LashEnv
+from lash_cli.envs.minigrid_env import LashEnv
 from lash_cli.skills.dag import Skill, SkillDAG
 from lash_cli.skills.execute import Walker
 

@@ -19,7 +19,7 @@ from safetensors.torch import load, save
 
 from lash_cli.agents.dqn import QNetwork
 from lash_cli.errors import ConfigError
-from lash_cli.laplacian import Encoder
+from lash_cli.laplacian.encoder import Encoder
 from lash_cli.runs import atomic_write_bytes, atomic_write_text
 from lash_cli.skills.dag import Level, Skill, SkillDAG
 
