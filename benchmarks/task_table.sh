@@ -4,36 +4,45 @@
 # One job per run, JOBS at a time (default: the number of cores); a run whose metrics.json says
 # "complete" is skipped, so the script can be stopped and started again.
 # Usage: benchmarks/task_table.sh            then: python benchmarks/task_table.py
+# Subsets: ENVS="doorkey16_short" METHODS="lash lash_l1 lash_random_walk" SEEDS="0 1 2"
+# DISCOVER="skills.learner=dqn" adds overrides to every discover run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=${ROOT:-outputs/bench}
-SEEDS=${SEEDS:-"0 1 2 3 4"}
+SEEDS=${SEEDS:-"0 1 2 3 4 5 6 7 8 9"}
+ENVS=${ENVS:-"doorkey16_short doorkey8 fourrooms"}
+METHODS=${METHODS:-"lash lash_l1 lash_random_walk random dqn rnd dceo"}
+DISCOVER=${DISCOVER:-""}
 JOBS=${JOBS:-$(nproc)}
 COMMON="progress=false"
+
+wanted() { [[ " $METHODS " == *" $1 "* ]]; }
 
 jobs() {
   # Each env's DAGs, then its tasks: a solve job of seed s starts long after DAG s is done.
   # doorkey16_short and doorkey16_goal share one MDP (layout 0, 100-step episodes): one DAG set.
-  for env in doorkey16_short doorkey8 fourrooms; do
+  for env in $ENVS; do
     preset="experiment=$env"; [[ $env == fourrooms ]] && preset="env=fourrooms"
-    for s in $SEEDS; do echo "$ROOT/dags/$env/seed$s discover $preset seed=$s levels=3"; done
+    for s in $SEEDS; do echo "$ROOT/dags/$env/seed$s discover $preset seed=$s levels=3 $DISCOVER"; done
     exps=$env; [[ $env == doorkey16_short ]] && exps="doorkey16_short doorkey16_goal"
     [[ $env == fourrooms ]] && exps=""
     for exp in $exps; do
       for s in $SEEDS; do
         dag="dag=$ROOT/dags/$env/seed$s/dag"
-        echo "$ROOT/$exp/lash/seed$s solve experiment=$exp seed=$s $dag"
-        echo "$ROOT/$exp/lash_random_walk/seed$s solve experiment=$exp seed=$s $dag solve.mode=random_walk"
+        wanted lash && echo "$ROOT/$exp/lash/seed$s solve experiment=$exp seed=$s $dag"
+        wanted lash_l1 && echo "$ROOT/$exp/lash_l1/seed$s solve experiment=$exp seed=$s $dag solve.levels=1"
+        wanted lash_random_walk && echo "$ROOT/$exp/lash_random_walk/seed$s solve experiment=$exp seed=$s $dag solve.mode=random_walk"
         for b in random dqn rnd dceo; do
-          echo "$ROOT/$exp/$b/seed$s baseline experiment=$exp seed=$s baseline=$b"
+          wanted $b && echo "$ROOT/$exp/$b/seed$s baseline experiment=$exp seed=$s baseline=$b"
         done
       done
     done
   done
   # paper Fig. 2 right: episodic return of solve (augmented) against primitive DQN on FourRooms
+  [[ " $ENVS " == *" fourrooms "* ]] || return 0
   for s in $SEEDS; do
-    echo "$ROOT/fourrooms/lash/seed$s solve env=fourrooms seed=$s dag=$ROOT/dags/fourrooms/seed$s/dag budget=50000"
-    echo "$ROOT/fourrooms/dqn/seed$s baseline env=fourrooms seed=$s baseline=dqn budget=50000"
+    wanted lash && echo "$ROOT/fourrooms/lash/seed$s solve env=fourrooms seed=$s dag=$ROOT/dags/fourrooms/seed$s/dag budget=50000"
+    wanted dqn && echo "$ROOT/fourrooms/dqn/seed$s baseline env=fourrooms seed=$s baseline=dqn budget=50000"
   done
 }
 

@@ -29,6 +29,9 @@ skills:
   epsilon_start: 1.0       # ε-greedy of the followed skill, linear from ...
   epsilon_end: 0.05        # ... to ...
   epsilon_fraction: 0.5    # ... over this share of skills.steps
+  learner: dqn             # dqn: DQN on the eigen-purpose (the paper) | planned: value iteration on the transitions seen, fitted into the Q network
+  replans: 5               # planned: times the plan is recomputed during skills.steps (behaviour follows it)
+  fit_steps: 2000          # planned: gradient steps fitting the level's Q network to the plan
 
 # The DQN core's settings for skills (conf/agent/dqn.yaml), where skills differ from tasks.
 # A skill acts for option_length decisions: a short horizon (γ=0.9) matches that and learns

@@ -39,6 +39,7 @@ from lash_cli.skills.learner import (
     learn_skills,
     one_step_scales,
 )
+from lash_cli.skills.planner import EmpiricalModel
 from lash_cli.skills.stats import skill_stats
 from lash_cli.skills.storage import load_dag, save_dag
 
@@ -118,8 +119,12 @@ def discover(cfg: DiscoverConfig, run: Run, config_dict: dict[str, Any]) -> Skil
             walker.visits.clear()
             first_episode = len(walker.episode_maxima)
             stage = f"level {level} explore"
+            # The planned learner's model holds every decision of the level, exploration's too.
+            model = EmpiricalModel(obs_dim) if cfg.skills.learner == "planned" else None
+            walker.on_decision = model.record if model is not None else None
             with run.phase(f"level {level}/{cfg.levels} explore", cfg.explore_steps) as advance:
                 explore(walker, explorer, cfg.explore_steps, rng, advance)
+            walker.on_decision = None
             visits = coverage(walker, since_episode=first_episode)
             t_explore = time.time()
 
@@ -153,7 +158,7 @@ def discover(cfg: DiscoverConfig, run: Run, config_dict: dict[str, Any]) -> Skil
             purpose = EigenPurpose(encoder, eigs, signs, scales.tolist())
             stage = f"level {level} skills"
             with run.phase(f"level {level}/{cfg.levels} skills", cfg.skills.steps) as advance:
-                agents = learn_skills(
+                agents, plans = learn_skills(
                     walker,
                     purpose,
                     cfg.skills_per_level,
@@ -164,6 +169,7 @@ def discover(cfg: DiscoverConfig, run: Run, config_dict: dict[str, Any]) -> Skil
                     seed=cfg.seed * 1000 + level,
                     log=run.log,
                     progress=advance,
+                    model=model,
                 )
             t_skills = time.time()
 
@@ -193,6 +199,7 @@ def discover(cfg: DiscoverConfig, run: Run, config_dict: dict[str, Any]) -> Skil
                     networks=[a.q for a in agents],
                     skills=[s.node for s in skills],
                     laplacian={"objective": lcfg.objective, "quality": lap_quality},
+                    plans=plans,
                 ),
                 skills,
             )

@@ -196,6 +196,12 @@ class SkillLearningConfig:
     epsilon_start: float = 1.0  # ε-greedy of the followed skill, annealed linearly ...
     epsilon_end: float = 0.05  # ... to this value ...
     epsilon_fraction: float = 0.5  # ... over this share of the steps
+    learner: str = "dqn"  # dqn: DQN on the eigen-purpose (the paper) | planned: skills.planner
+    replans: int = 5  # planned: value iterations during the phase; behaviour follows the plan
+    fit_steps: int = 2_000  # planned: gradient steps fitting the Q network to the plan
+
+
+SKILL_LEARNERS = ("dqn", "planned")
 
 
 @dataclass
@@ -238,6 +244,15 @@ class DiscoverConfig:
             raise ConfigError(
                 f"skills.network={skills.network!r} is unknown: allowed multihead, separate"
             )
+        if skills.learner not in SKILL_LEARNERS:
+            raise ConfigError(
+                f"skills.learner={skills.learner!r} is unknown: allowed {', '.join(SKILL_LEARNERS)}"
+            )
+        for key, low in (("replans", 1), ("fit_steps", 0)):
+            if getattr(skills, key) < low:
+                raise ConfigError(
+                    f"skills.{key}={getattr(skills, key)} is invalid: must be >= {low}"
+                )
         for key in ("explore_mix", "epsilon_start", "epsilon_end", "epsilon_fraction"):
             value = getattr(skills, key)
             if not 0 <= value <= 1:

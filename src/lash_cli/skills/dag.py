@@ -31,6 +31,22 @@ class Skill:
 
 
 @dataclass
+class PlanTable:
+    """Planned Q values of a network's skills at the states of the empirical model
+    (``skills.learner=planned``): exact where the skill phase saw the state, so execution looks
+    here first and asks the network only elsewhere."""
+
+    obs: np.ndarray  # (S, obs_dim)
+    q: np.ndarray  # (S, heads, n_actions), finite
+    _rows: dict[bytes, int] = field(default_factory=dict, repr=False)
+
+    def row(self, obs: np.ndarray) -> int | None:
+        if not self._rows and len(self.obs):
+            self._rows.update((o.tobytes(), i) for i, o in enumerate(self.obs))
+        return self._rows.get(obs.tobytes())
+
+
+@dataclass
 class Level:
     level: int
     encoder: Encoder
@@ -38,6 +54,7 @@ class Level:
     networks: list[QNetwork]
     skills: list[int]  # node ids
     laplacian: dict[str, Any] = field(default_factory=dict)  # config and quality of this level
+    plans: list[PlanTable] = field(default_factory=list)  # one per network, or none (DQN)
 
 
 class SkillDAG:
@@ -98,14 +115,20 @@ class SkillDAG:
         return dag
 
     def skill_q(self, node: int, obs: np.ndarray) -> np.ndarray:
-        """Q values of a frozen skill over its action set (memoised)."""
+        """Q values of a frozen skill over its action set (memoised): from its level's plan
+        table where it holds the state, else from its network."""
         key = (node, obs.tobytes())
         q = self._q_memo.get(key)
         if q is None:
             s = self.skill(node)
-            net = self.levels[s.level - 1].networks[s.network]
-            with torch.no_grad():
-                q = net(torch.as_tensor(obs, dtype=torch.float32)[None])[0, s.head].numpy()
+            level = self.levels[s.level - 1]
+            row = level.plans[s.network].row(obs) if level.plans else None
+            if row is not None:
+                q = level.plans[s.network].q[row, s.head]
+            else:
+                with torch.no_grad():
+                    x = torch.as_tensor(obs, dtype=torch.float32)[None]
+                    q = level.networks[s.network](x)[0, s.head].numpy()
             self._q_memo[key] = q
         return q
 

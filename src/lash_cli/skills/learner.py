@@ -18,7 +18,9 @@ from lash_cli.buffers import TrajectoryBuffer
 from lash_cli.explore import Explorer
 from lash_cli.laplacian.encoder import Encoder
 from lash_cli.schema import DQNConfig, SkillLearningConfig
+from lash_cli.skills.dag import PlanTable
 from lash_cli.skills.execute import Walker
+from lash_cli.skills.planner import EmpiricalModel, Plan, fit_network, plan, plan_table
 
 Log = Callable[[str, float, int], None]
 
@@ -47,6 +49,12 @@ class EigenPurpose:
             v = full.numpy()[self.columns] * self.weights
             self._memo[key] = v
         return v
+
+    def batch(self, obs: np.ndarray) -> np.ndarray:
+        """``f`` of many observations at once, shape ``(n, skills)``."""
+        with torch.no_grad():
+            full = self.encoder(torch.as_tensor(obs, dtype=torch.float32)).numpy()
+        return full[:, self.columns] * self.weights
 
     def __call__(self, obs: np.ndarray, next_obs: np.ndarray) -> np.ndarray:
         return self.f(next_obs) - self.f(obs)
@@ -101,23 +109,40 @@ def learn_skills(
     seed: int,
     log: Log | None = None,
     progress: Callable[[int], None] | None = None,
-) -> list[DQN]:
-    """Train the level's skills; returns the DQN(s): one with ``n_skills`` heads, or one each."""
+    model: EmpiricalModel | None = None,
+) -> tuple[list[DQN], list[PlanTable]]:
+    """Train the level's skills; returns the DQN(s), one with ``n_skills`` heads or one each,
+    and with ``skills.learner=planned`` one plan table per network. A planned learner adds the
+    phase's decisions to ``model`` (say, the level's exploration) or to a new one."""
     dag = walker.dag
     obs_dim, n_actions = dag.obs_dim, dag.n_nodes
     if cfg.network == "multihead":
         agents = [DQN(obs_dim, n_actions, n_skills, agent_cfg, seed)]
     else:
         agents = [DQN(obs_dim, n_actions, 1, agent_cfg, seed + i) for i in range(n_skills)]
-    replay = agent_cfg.make_replay(obs_dim, n_skills)
+    if cfg.learner != "planned":
+        model = None
+    elif model is None:
+        model = EmpiricalModel(obs_dim)
+    replay = agent_cfg.make_replay(obs_dim, n_skills) if model is None else None
     start = walker.env_steps
     stored = 0
     last: dict[str, float] = {}
+    current: Plan | None = None
+
+    def replan() -> Plan:
+        assert model is not None
+        obs, nxt, steps = model.tables(n_actions)
+        return plan(purpose.batch(obs), nxt, steps, agent_cfg.gamma)
 
     def record(
         obs: np.ndarray, node: int, next_obs: np.ndarray, k: int, _r: float, _t: bool
     ) -> None:
         nonlocal stored, last
+        if model is not None:
+            model.add(obs, node, next_obs, k)
+            return
+        assert replay is not None
         replay.add(obs, node, purpose(obs, next_obs), next_obs, False, k)
         stored += 1
         if stored < agent_cfg.learning_starts or stored % agent_cfg.train_freq:
@@ -139,12 +164,19 @@ def learn_skills(
             for tag, value in last.items():
                 log(tag, value, step)
 
-    def q_of(skill: int, obs: np.ndarray) -> np.ndarray:
-        if len(agents) == 1:
-            return agents[0].q_values(obs)[0, skill]
-        return agents[skill].q_values(obs)[0, 0]
+    def greedy(skill: int, obs: np.ndarray) -> int:
+        if model is None:
+            if len(agents) == 1:
+                return int(agents[0].q_values(obs)[0, skill].argmax())
+            return int(agents[skill].q_values(obs)[0, 0].argmax())
+        state = model.index.get(obs.tobytes())
+        choice = None
+        if current is not None and state is not None and state < current.q.shape[1]:
+            choice = current.greedy(skill, state)
+        return int(rng.integers(n_actions)) if choice is None else choice
 
     walker.on_decision = record
+    next_plan = cfg.steps / cfg.replans
     try:
         while (done := walker.env_steps - start) < cfg.steps:
             before = walker.env_steps
@@ -158,12 +190,51 @@ def learn_skills(
                     if rng.random() < eps:
                         node = int(rng.integers(n_actions))
                     else:
-                        node = int(q_of(skill, walker.obs).argmax())
+                        node = greedy(skill, walker.obs)
                     if walker.run(node).ended:
                         break
             if progress is not None:
                 progress(walker.env_steps - before)
+            if model is not None and walker.env_steps - start >= next_plan:
+                current = replan()
+                next_plan += cfg.steps / cfg.replans
     finally:
         walker.on_decision = None
     walker.flush()
-    return agents
+    if model is None:
+        return agents, []
+    return agents, fit(agents, replan(), model, cfg, agent_cfg, seed, log, walker.env_steps)
+
+
+def fit(
+    agents: list[DQN],
+    target: Plan,
+    model: EmpiricalModel,
+    cfg: SkillLearningConfig,
+    agent_cfg: DQNConfig,
+    seed: int,
+    log: Log | None,
+    step: int,
+) -> list[PlanTable]:
+    """Fit the level's network(s) to the final plan and return the plan tables; log the fit
+    and the model's size."""
+    obs, _, _ = model.tables(agents[0].q.n_actions)
+    n_skills = target.q.shape[0]
+    jobs = (
+        [(agents[0], list(range(n_skills)), list(range(n_skills)))]
+        if len(agents) == 1
+        else [(agent, [0], [i]) for i, agent in enumerate(agents)]
+    )
+    for i, (agent, heads, plan_heads) in enumerate(jobs):
+        stats = fit_network(
+            agent.q, heads, obs, target, plan_heads, cfg.fit_steps, agent_cfg.lr, seed + i
+        )
+        agent.target.load_state_dict(agent.q.state_dict())
+        if log is not None:
+            for tag, value in stats.items():
+                log(tag, value, step)
+    if log is not None:
+        log("skills/model_states", float(model.n_states), step)
+        log("skills/model_transitions", float(len(model.outcomes)), step)
+        log("skills/plan_iterations", float(target.iterations), step)
+    return [plan_table(obs, target, plan_heads) for _, _, plan_heads in jobs]

@@ -14,6 +14,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+import torch
 from safetensors import SafetensorError
 from safetensors.torch import load, save
 
@@ -21,11 +22,11 @@ from lash_cli.agents.dqn import QNetwork
 from lash_cli.errors import ConfigError
 from lash_cli.laplacian.encoder import Encoder
 from lash_cli.runs import atomic_write_bytes, atomic_write_text
-from lash_cli.skills.dag import Level, Skill, SkillDAG
+from lash_cli.skills.dag import Level, PlanTable, Skill, SkillDAG
 
-SCHEMA_VERSION = 2
-"""2 adds a sha256 per weight file; 1 (no checksums) is still read."""
-READABLE_VERSIONS = (1, 2)
+SCHEMA_VERSION = 3
+"""2 adds a sha256 per weight file, 3 the plan tables of planned skills; 1 and 2 are still read."""
+READABLE_VERSIONS = (1, 2, 3)
 FORMAT = "lash-skill-dag"
 MANIFEST = "manifest.json"
 
@@ -38,6 +39,7 @@ def _level_files(level: Level) -> dict[str, Any]:
     return {
         "encoder": f"level_{level.level}_encoder.safetensors",
         "networks": [f"level_{level.level}_q{i}.safetensors" for i in range(len(level.networks))],
+        "plans": [f"level_{level.level}_plan{i}.safetensors" for i in range(len(level.plans))],
     }
 
 
@@ -64,6 +66,17 @@ def save_dag(dag: SkillDAG, folder: Path, config: dict[str, Any] | None = None) 
                     for net, name, sha in zip(
                         level.networks, files["networks"], network_sha, strict=True
                     )
+                ],
+                "plans": [
+                    {
+                        "file": name,
+                        "states": len(plan.obs),
+                        "sha256": _write_tensors(
+                            folder / name,
+                            {"obs": torch.from_numpy(plan.obs), "q": torch.from_numpy(plan.q)},
+                        ),
+                    }
+                    for plan, name in zip(level.plans, files["plans"], strict=True)
                 ],
                 "skills": level.skills,
                 "laplacian": level.laplacian,
@@ -107,8 +120,11 @@ def save_dag(dag: SkillDAG, folder: Path, config: dict[str, Any] | None = None) 
 def _save_weights(module: Any, path: Path) -> str:
     """Write to a temporary file, then rename: a kill never leaves a half-written tensor file.
     Returns the file's sha256 for the manifest."""
-    state = {k: v.detach().cpu().contiguous() for k, v in module.state_dict().items()}
-    data = save(state)
+    return _write_tensors(path, module.state_dict())
+
+
+def _write_tensors(path: Path, tensors: dict[str, Any]) -> str:
+    data = save({k: v.detach().cpu().contiguous() for k, v in tensors.items()})
     atomic_write_bytes(path, data)
     return hashlib.sha256(data).hexdigest()
 
@@ -138,6 +154,34 @@ def read_manifest(folder: Path) -> dict[str, Any]:
 
 
 def _load_weights(module: Any, path: Path, sha256: str | None) -> None:
+    state = _read_tensors(path, sha256)
+    expected = module.state_dict()
+    if set(state) != set(expected):
+        raise DAGError(f"{path} holds tensors {sorted(state)}, expected {sorted(expected)}")
+    for k, v in state.items():
+        if tuple(v.shape) != tuple(expected[k].shape):
+            raise DAGError(
+                f"{path}: tensor '{k}' has shape {tuple(v.shape)}, "
+                f"the manifest's architecture needs {tuple(expected[k].shape)}"
+            )
+    module.load_state_dict(state)
+    module.eval()
+
+
+def _load_plan(path: Path, sha256: str | None, net: QNetwork) -> PlanTable:
+    state = _read_tensors(path, sha256)
+    if set(state) != {"obs", "q"}:
+        raise DAGError(f"{path} holds tensors {sorted(state)}, expected ['obs', 'q']")
+    obs, q = state["obs"].numpy(), state["q"].numpy()
+    if obs.ndim != 2 or q.shape != (len(obs), net.n_heads, net.n_actions):
+        raise DAGError(
+            f"{path}: obs {tuple(obs.shape)} and q {tuple(q.shape)} do not fit "
+            f"{net.n_heads} heads over {net.n_actions} actions"
+        )
+    return PlanTable(obs=obs, q=q)
+
+
+def _read_tensors(path: Path, sha256: str | None) -> dict[str, Any]:
     """Verify the file against the manifest's checksum, then parse it as safetensors (never
     as a pickle): a truncated, corrupted or replaced file is refused before it is parsed."""
     if not path.is_file():
@@ -152,20 +196,9 @@ def _load_weights(module: Any, path: Path, sha256: str | None) -> None:
             "it is truncated, corrupted or was edited"
         )
     try:
-        state = load(data)
+        return dict(load(data))
     except (SafetensorError, OSError, ValueError) as e:
         raise DAGError(f"unreadable weight file {path}: {e}") from None
-    expected = module.state_dict()
-    if set(state) != set(expected):
-        raise DAGError(f"{path} holds tensors {sorted(state)}, expected {sorted(expected)}")
-    for k, v in state.items():
-        if tuple(v.shape) != tuple(expected[k].shape):
-            raise DAGError(
-                f"{path}: tensor '{k}' has shape {tuple(v.shape)}, "
-                f"the manifest's architecture needs {tuple(expected[k].shape)}"
-            )
-    module.load_state_dict(state)
-    module.eval()
 
 
 def load_dag(folder: Path | str) -> SkillDAG:
@@ -202,6 +235,10 @@ def load_dag(folder: Path | str) -> SkillDAG:
                 )
                 _load_weights(net, folder / spec["file"], sha(spec))
                 networks.append(net)
+            plans = [
+                _load_plan(folder / spec["file"], sha(spec), networks[i])
+                for i, spec in enumerate(lv.get("plans", []))
+            ]
             skills = []
             for node in lv["skills"]:
                 n = skills_by_node[node]
@@ -231,6 +268,7 @@ def load_dag(folder: Path | str) -> SkillDAG:
                 networks=networks,
                 skills=list(lv["skills"]),
                 laplacian=lv.get("laplacian", {}),
+                plans=plans,
             )
             if skills and skills[0].node != dag.n_nodes:
                 raise DAGError(f"{folder / MANIFEST}: level {level.level} nodes are out of order")
