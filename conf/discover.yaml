@@ -29,7 +29,7 @@ skills:
   epsilon_start: 1.0       # ε-greedy of the followed skill, linear from ...
   epsilon_end: 0.05        # ... to ...
   epsilon_fraction: 0.5    # ... over this share of skills.steps
-  learner: dqn             # dqn: DQN on the eigen-purpose (the paper) | planned: value iteration on the transitions seen, fitted into the Q network
+  learner: planned         # planned: value iteration on the transitions this level saw, kept in the DAG (docs/RESULTS.md) | dqn: DQN on the eigen-purpose, as the paper
   replans: 5               # planned: times the plan is recomputed during skills.steps (behaviour follows it)
   fit_steps: 2000          # planned: gradient steps fitting the level's Q network to the plan
 
@@ -48,7 +48,8 @@ hydra:
     header: |
       lash discover: reward-free discovery of a Laplacian skill hierarchy (LaSH, Alg. 3).
       Per level: explore with the current skills, learn the Laplacian representation,
-      learn skills_per_level eigen-purpose skills by DQN, save the DAG to <run>/dag/.
+      learn skills_per_level eigen-purpose skills (planned on the transitions seen, or
+      skills.learner=dqn), save the DAG to <run>/dag/.
     footer: |
       Examples:
         lash discover env=fourrooms levels=3

@@ -98,10 +98,13 @@ def test_tiny_fourrooms_discover_writes_a_complete_run_folder(run_lash, tmp_path
         rows = list(csv.reader(f))
     assert rows[0] == ["x", "y", *(f"f{i}" for i in range(1, 9))] and len(rows) == 1 + 260
     assert (run / ".hydra" / "config.yaml").is_file()
-    assert {"charts/SPS", "laplacian/overlap", "losses/td_loss", "losses/laplacian"} <= _tags(run)
+    assert {"charts/SPS", "laplacian/overlap", "skills/fit_agreement", "losses/laplacian"} <= _tags(
+        run
+    )
 
 
-def test_tiny_doorkey_discover_with_separate_networks(run_lash, tmp_path):
+@pytest.mark.parametrize("learner", ["dqn", "planned"])
+def test_tiny_doorkey_discover_with_separate_networks(run_lash, tmp_path, learner):
     run = tmp_path / "run"
     out = run_lash(
         "discover",
@@ -109,6 +112,7 @@ def test_tiny_doorkey_discover_with_separate_networks(run_lash, tmp_path):
         "env.size=5",
         "levels=1",
         "skills.network=separate",
+        f"skills.learner={learner}",
         "explorer=greedy",
         *TINY,
         f"hydra.run.dir={run}",
@@ -116,6 +120,8 @@ def test_tiny_doorkey_discover_with_separate_networks(run_lash, tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     dag = load_dag(run / "dag")
     assert len(dag.levels[0].networks) == 4 and dag.n_primitives == 6
+    assert len(dag.levels[0].plans) == (4 if learner == "planned" else 0)
+    assert ("losses/td_loss" in _tags(run)) == (learner == "dqn")
     header = (run / "level_1" / "eigenvectors.csv").read_text().splitlines()[0]
     assert header.startswith("x,y,dir,has_key,door_open,f1,")
 

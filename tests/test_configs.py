@@ -34,4 +34,14 @@ def test_discover_config_composes_and_validates(env, laplacian, explorer):
 
 
 def test_launcher_configs_exist():
-    assert "joblib" in options("hydra/launcher")
+    assert {"joblib", "slurm"} <= set(options("hydra/launcher"))
+
+
+def test_slurm_launcher_composes_with_the_plugin():
+    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(ROOT), version_base="1.3"):
+        cfg = compose("discover", overrides=["hydra/launcher=slurm"], return_hydra_config=True)
+    launcher = cfg.hydra.launcher
+    assert launcher._target_.endswith("SlurmLauncher")
+    assert launcher.cpus_per_task == 1 and launcher.timeout_min >= 10

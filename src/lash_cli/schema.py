@@ -196,7 +196,7 @@ class SkillLearningConfig:
     epsilon_start: float = 1.0  # ε-greedy of the followed skill, annealed linearly ...
     epsilon_end: float = 0.05  # ... to this value ...
     epsilon_fraction: float = 0.5  # ... over this share of the steps
-    learner: str = "dqn"  # dqn: DQN on the eigen-purpose (the paper) | planned: skills.planner
+    learner: str = "planned"  # planned: skills.planner | dqn: DQN on the eigen-purpose (paper)
     replans: int = 5  # planned: value iterations during the phase; behaviour follows the plan
     fit_steps: int = 2_000  # planned: gradient steps fitting the Q network to the plan
 
