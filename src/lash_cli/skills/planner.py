@@ -100,7 +100,6 @@ def plan(
     discount = np.where(known, np.power(gamma, steps), 0.0)[None]
     value = np.zeros(f.shape[::-1])  # (H, S)
     horizon = int(np.ceil(np.log(tol) / np.log(gamma))) if gamma < 1 else 10 * len(f) + 1
-    q = np.where(known[None], reward, -np.inf)
     iterations = 0
     while iterations < max(1, horizon):
         iterations += 1
