@@ -1,4 +1,4 @@
-"""Developer sessions: `nox -s tests`, `nox -s lint`, `nox -s typecheck`.
+"""Developer sessions: `nox -s tests`, `nox -s lint`, `nox -s typecheck`, `nox -s bench`.
 
 Each session installs the project into its own virtual environment with the CPU build of torch
 that this project pins (an unpinned torch would pull a multi-GB CUDA build)."""
@@ -33,3 +33,23 @@ def typecheck(session: nox.Session) -> None:
     session.install(TORCH)
     session.install("-e", ".[dev]")
     session.run("mypy")
+
+
+@nox.session
+def bench(session: nox.Session) -> None:
+    """The performance benchmarks (about 15 minutes on 2 idle cores): each prints its table and
+    writes JSON to benchmarks/results/. `nox -s bench -- throughput` runs one of them."""
+    session.install(TORCH)
+    session.install("-e", ".[bench]")
+    runs = {
+        "bad_input": ["benchmarks/bad_input.py"],
+        "throughput": ["benchmarks/throughput.py"],
+        "sb3_dqn": ["benchmarks/sb3_dqn.py"],
+        "discover_cost": ["benchmarks/run_cost.py", "discover", "env=fourrooms", "levels=3"],
+        "laplacian_quality": ["benchmarks/laplacian_quality.py"],
+    }
+    unknown = set(session.posargs) - set(runs)
+    if unknown:
+        session.error(f"unknown benchmark {sorted(unknown)}: choose from {', '.join(runs)}")
+    for name in session.posargs or runs:
+        session.run("python", *runs[name], env={"OPENBLAS_NUM_THREADS": "1"})

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The solve/baseline benchmark of docs/RESULTS.md: a 3-level DAG per seed, then every method on
-# every benchmark task with 5 seeds and the preset's task budget (the same for all methods).
+# every benchmark task with 10 seeds and the preset's task budget (the same for all methods).
 # One job per run, JOBS at a time (default: the number of cores); a run whose metrics.json says
 # "complete" is skipped, so the script can be stopped and started again.
 # Usage: benchmarks/task_table.sh            then: python benchmarks/task_table.py
@@ -23,7 +23,7 @@ jobs() {
   # doorkey16_short and doorkey16_goal share one MDP (layout 0, 100-step episodes): one DAG set.
   for env in $ENVS; do
     preset="experiment=$env"; [[ $env == fourrooms ]] && preset="env=fourrooms"
-    for s in $SEEDS; do echo "$ROOT/dags/$env/seed$s discover $preset seed=$s levels=3 $DISCOVER"; done
+    for s in $SEEDS; do echo "$ROOT/dags/$env/seed$s discover $preset seed=$s levels=3${DISCOVER:+ $DISCOVER}"; done
     exps=$env; [[ $env == doorkey16_short ]] && exps="doorkey16_short doorkey16_goal"
     [[ $env == fourrooms ]] && exps=""
     for exp in $exps; do

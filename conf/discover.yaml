@@ -2,7 +2,7 @@
 defaults:
   - env: fourrooms
   - laplacian: allo
-  - explorer: random
+  - explorer: novelty
   - agent: dqn
   - hydra: lash
   - _self_

@@ -12,7 +12,14 @@ from lash_cli.envs.config import EnvConfig
 from lash_cli.envs.graph import enumerate_states
 from lash_cli.envs.minigrid_env import make_env
 from lash_cli.errors import ConfigError
-from lash_cli.explore import GreedyExplorer, RandomExplorer, explore, make_explorer
+from lash_cli.explore import (
+    GreedyExplorer,
+    NoveltyExplorer,
+    RandomExplorer,
+    coverage,
+    explore,
+    make_explorer,
+)
 from lash_cli.laplacian.encoder import Encoder
 from lash_cli.skills.dag import Level, Skill, SkillDAG
 from lash_cli.skills.execute import Walker
@@ -109,7 +116,41 @@ def test_greedy_explorer_takes_the_highest_valued_skill():
     picks = {RandomExplorer().select(obs, dag, np.random.default_rng(i)) for i in range(200)}
     assert picks == set(range(dag.n_nodes))
     with pytest.raises(ConfigError, match="explorer.name"):
-        make_explorer({"name": "nope"})
+        make_explorer({"name": "nope"}, 2)
+
+
+def test_novelty_explorer_tries_new_nodes_then_heads_for_the_least_visited_outcome():
+    dag = small_dag(levels=1)
+    last = dag.n_nodes - 1
+    nov = NoveltyExplorer(2)
+    s, a, b = (np.array(v, np.float32) for v in ([0, 0], [1, 0], [2, 0]))
+    assert nov.select(s, dag, np.random.default_rng(0)) in range(dag.n_nodes)  # unseen state
+    for node in range(last):
+        nov.observe(s, node, b if node == 1 else a, 1, 0.0, False)
+    assert {nov.select(s, dag, np.random.default_rng(i)) for i in range(50)} == {last}
+    nov.observe(s, last, a, 1, 0.0, False)
+    # every node was run from s; b was reached once, a more often: go to b
+    assert {nov.select(s, dag, np.random.default_rng(i)) for i in range(50)} == {1}
+    copy = NoveltyExplorer(2)
+    copy.load_state(nov.state())
+    assert copy.model.outcomes == nov.model.outcomes
+    assert copy.visits.tolist() == nov.visits[: nov.model.n_states].tolist()
+
+
+def test_novelty_explorer_covers_more_of_doorkey_than_the_random_walk():
+    cfg = EnvConfig(name="doorkey", size=16, max_steps=100, task="open_door")
+    for seed in (0, 1):
+        covered = {}
+        for name, explorer in (("random", RandomExplorer()), ("novelty", NoveltyExplorer(8))):
+            env = make_env(cfg, reward_free=True, seed=seed)
+            dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, 8)
+            walker = Walker(env, dag, max_node_steps=50)
+            explore(walker, explorer, 10_000, np.random.default_rng(seed))
+            c = coverage(walker)
+            covered[name] = (c["states_covered"], c["episodes_has_key"])
+        # measured: 1033 vs 838 states and 29 vs 18 key episodes (seed 0), 996 vs 843, 30 vs 21
+        assert covered["novelty"][0] > 1.1 * covered["random"][0], covered
+        assert covered["novelty"][1] > covered["random"][1], covered
 
 
 def test_explore_fills_the_trajectory_buffer():

@@ -19,7 +19,7 @@ from lash_cli.buffers import TrajectoryBuffer
 from lash_cli.envs.graph import StateGraph, enumerate_states
 from lash_cli.envs.minigrid_env import make_env
 from lash_cli.errors import RunError
-from lash_cli.explore import coverage, explore, make_explorer
+from lash_cli.explore import Explorer, coverage, explore, make_explorer
 from lash_cli.laplacian.exact import quality
 from lash_cli.laplacian.trainer import train_laplacian
 from lash_cli.runs import (
@@ -61,6 +61,7 @@ def _resume(
     dag: SkillDAG,
     trajectories: TrajectoryBuffer,
     walker: Walker,
+    explorer: Explorer,
     rng: np.random.Generator,
     metrics: dict[str, Any],
 ) -> tuple[int, dict[str, Any]]:
@@ -76,6 +77,7 @@ def _resume(
     level = int(meta["level"])
     walker.dag = load_dag(run.root / "dag").up_to(level)  # a level saved after it is redone
     trajectories.load_arrays(arrays)
+    explorer.load_state(arrays)
     torch.set_rng_state(torch.from_numpy(arrays["torch_rng"]))
     rng.bit_generator.state = meta["rng"]
     walker.restore(meta["walker"])
@@ -89,8 +91,8 @@ def discover(cfg: DiscoverConfig, run: Run, config_dict: dict[str, Any]) -> Skil
     env = make_env(cfg.env, reward_free=True, seed=cfg.seed)
     graph = enumerate_states(cfg.env)
     laplacian_matrix = graph.laplacian()
-    explorer = make_explorer(cfg.explorer)
     obs_dim = int(env.observation_space.shape[0])  # type: ignore[index]
+    explorer = make_explorer(cfg.explorer, obs_dim)
     dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, obs_dim)
     trajectories = TrajectoryBuffer(cfg.trajectory_capacity, obs_dim)
     walker = Walker(env, dag, max_node_steps=cfg.max_node_steps, trajectories=trajectories)
@@ -106,7 +108,9 @@ def discover(cfg: DiscoverConfig, run: Run, config_dict: dict[str, Any]) -> Skil
     }
     start = 1
     if cfg.resume:
-        start, metrics = _resume(cfg, run, config_dict, dag, trajectories, walker, rng, metrics)
+        start, metrics = _resume(
+            cfg, run, config_dict, dag, trajectories, walker, explorer, rng, metrics
+        )
         dag = walker.dag
         metrics["status"] = "running"
     run.write_metrics(metrics)  # a run killed in level 1 still says what it was
@@ -251,7 +255,11 @@ def discover(cfg: DiscoverConfig, run: Run, config_dict: dict[str, Any]) -> Skil
             run.log("charts/SPS", sps, walker.env_steps)
             write_checkpoint(
                 run.root / CHECKPOINT,
-                {**trajectories.arrays(), "torch_rng": torch.get_rng_state().numpy()},
+                {
+                    **trajectories.arrays(),
+                    **explorer.state(),
+                    "torch_rng": torch.get_rng_state().numpy(),
+                },
                 {
                     "level": level,
                     "config": resumable(config_dict),

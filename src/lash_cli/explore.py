@@ -2,7 +2,9 @@
 
 ``greedy`` is the paper's Alg. 2: run the skill whose value ``max_a Q(s, a)`` is highest, with
 probability ε a uniformly random node instead. ``random`` picks a node uniformly. With only
-primitives in the DAG both are the uniform random walk."""
+primitives in the DAG both are the uniform random walk. ``novelty`` (the default) counts: it
+runs a node never run from the current state, else the node whose observed outcome state has
+been reached least often, so each episode heads for the edge of what was seen."""
 
 from __future__ import annotations
 
@@ -15,20 +17,48 @@ import numpy as np
 from lash_cli.schema import explorer_settings
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
+from lash_cli.skills.planner import EmpiricalModel
 
 
 class Explorer(Protocol):
     def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int: ...
 
+    def observe(
+        self, obs: np.ndarray, node: int, next_obs: np.ndarray, steps: int, r: float, t: bool
+    ) -> None:
+        """A :class:`~lash_cli.skills.execute.Walker` decision hook, during exploration."""
+        ...
+
+    def state(self) -> dict[str, np.ndarray]:
+        """What it remembers, for the discover checkpoint."""
+        ...
+
+    def load_state(self, arrays: dict[str, np.ndarray]) -> None: ...
+
+
+class Memoryless:
+    """Explorers that learn nothing from what they see."""
+
+    def observe(
+        self, obs: np.ndarray, node: int, next_obs: np.ndarray, steps: int, r: float, t: bool
+    ) -> None:
+        pass
+
+    def state(self) -> dict[str, np.ndarray]:
+        return {}
+
+    def load_state(self, arrays: dict[str, np.ndarray]) -> None:
+        pass
+
 
 @dataclass
-class RandomExplorer:
+class RandomExplorer(Memoryless):
     def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int:
         return int(rng.integers(dag.n_nodes))
 
 
 @dataclass
-class GreedyExplorer:
+class GreedyExplorer(Memoryless):
     epsilon: float = 0.1
 
     def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int:
@@ -39,10 +69,54 @@ class GreedyExplorer:
         return dag.skills[int(rng.choice(best))].node
 
 
-def make_explorer(cfg: Mapping[str, Any]) -> Explorer:
+class NoveltyExplorer:
+    """Count-based exploration over DAG nodes in a deterministic world: at state ``s`` run a
+    node never run from ``s``, else the node whose observed outcome ``s'`` has the fewest
+    visits (ties at random). Every completed execution, sub-skills' too, counts a visit to its
+    end state and remembers its outcome. On DoorKey-16x16 with 100-step episodes this opened the
+    door in 5–6 of ~300 level-1 episodes in every seed, where the random walk did in 0–1
+    (docs/RESULTS.md); memory is kept across levels, so new skills are tried first."""
+
+    def __init__(self, obs_dim: int) -> None:
+        self.model = EmpiricalModel(obs_dim)  # outcomes (s, node) -> (s', k) of what ran
+        self.visits = np.zeros(0, np.int64)
+
+    def observe(
+        self, obs: np.ndarray, node: int, next_obs: np.ndarray, steps: int, r: float, t: bool
+    ) -> None:
+        self.model.add(obs, node, next_obs, steps)
+        if len(self.visits) < self.model.n_states:
+            self.visits = np.concatenate([self.visits, np.zeros(len(self.visits) + 64, np.int64)])
+        self.visits[self.model.index[next_obs.tobytes()]] += 1
+
+    def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int:
+        state = self.model.index.get(obs.tobytes())
+        if state is None:
+            return int(rng.integers(dag.n_nodes))
+        outcomes = self.model.outcomes
+        score = np.array(
+            [
+                -1 if (o := outcomes.get((state, n))) is None else self.visits[o[0]]
+                for n in range(dag.n_nodes)
+            ]
+        )
+        return int(rng.choice(np.flatnonzero(score == score.min())))
+
+    def state(self) -> dict[str, np.ndarray]:
+        visits = self.visits[: self.model.n_states].copy()
+        return {**self.model.arrays("explorer"), "explorer.visits": visits}
+
+    def load_state(self, arrays: dict[str, np.ndarray]) -> None:
+        self.model = EmpiricalModel.from_arrays("explorer", arrays)
+        self.visits = np.array(arrays["explorer.visits"], np.int64)
+
+
+def make_explorer(cfg: Mapping[str, Any], obs_dim: int) -> Explorer:
     settings = explorer_settings(cfg)
     if settings["name"] == "greedy":
         return GreedyExplorer(epsilon=settings["epsilon"])
+    if settings["name"] == "novelty":
+        return NoveltyExplorer(obs_dim)
     return RandomExplorer()
 
 
@@ -53,13 +127,27 @@ def explore(
     rng: np.random.Generator,
     progress: Callable[[int], None] | None = None,
 ) -> int:
-    """Run nodes chosen by ``explorer`` for at least ``steps`` primitive steps; returns steps."""
+    """Run nodes chosen by ``explorer`` for at least ``steps`` primitive steps; returns steps.
+    The explorer observes every completed execution, alongside any hook the walker has."""
     start = walker.env_steps
-    while walker.env_steps - start < steps:
-        before = walker.env_steps
-        walker.run(explorer.select(walker.obs, walker.dag, rng))
-        if progress is not None:
-            progress(walker.env_steps - before)
+    hook = walker.on_decision
+
+    def observe(
+        obs: np.ndarray, node: int, next_obs: np.ndarray, k: int, r: float, t: bool
+    ) -> None:
+        explorer.observe(obs, node, next_obs, k, r, t)
+        if hook is not None:
+            hook(obs, node, next_obs, k, r, t)
+
+    walker.on_decision = observe
+    try:
+        while walker.env_steps - start < steps:
+            before = walker.env_steps
+            walker.run(explorer.select(walker.obs, walker.dag, rng))
+            if progress is not None:
+                progress(walker.env_steps - before)
+    finally:
+        walker.on_decision = hook
     walker.flush()
     return walker.env_steps - start
 

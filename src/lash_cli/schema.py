@@ -17,14 +17,14 @@ from lash_cli.envs.config import EnvConfig
 from lash_cli.errors import ConfigError, reject_unknown_keys, typed
 from lash_cli.laplacian.config import LaplacianConfig
 
-EXPLORERS = ("greedy", "random")
+EXPLORERS = ("greedy", "novelty", "random")
 BASELINES = ("dqn", "rnd", "dceo", "random")
 ACTION_SETS = ("augmented", "options", "primitives")
 MODES = ("dqn", "random_walk")
 
 
 def explorer_settings(m: Mapping[str, Any]) -> dict[str, Any]:
-    """The ``explorer`` group: ``name`` (greedy | random) and greedy's ``epsilon`` in [0, 1]."""
+    """The ``explorer`` group: ``name`` (greedy | novelty | random); greedy has ``epsilon``."""
     cfg = dict(m)
     name = cfg.get("name")
     if name not in EXPLORERS:

@@ -45,7 +45,7 @@ class RND:
             self.target = mlp(obs_dim, cfg.hidden, cfg.out_dim)
             self.predictor = mlp(obs_dim, cfg.hidden, cfg.out_dim)
         self.target.requires_grad_(False)
-        self.optim = torch.optim.Adam(self.predictor.parameters(), lr=cfg.lr)
+        self.optim = torch.optim.Adam(self.predictor.parameters(), lr=cfg.lr, fused=True)
         self.obs_stats = RunningMeanStd((obs_dim,))
         self.return_stats = RunningMeanStd()
         self._return = 0.0

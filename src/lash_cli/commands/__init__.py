@@ -109,6 +109,10 @@ def set_threads(setting: int) -> None:
     import torch
 
     torch.set_num_threads(setting)
+    # Adam's second moments and small gradients drift into denormal floats, which the CPU
+    # handles ~5x slower: flushing them to zero cut a DQN update from 2.5 to 1.9 ms
+    # (benchmarks/profile.py).
+    torch.set_flush_denormal(True)
     # Same seed and config, same numbers: refuse any nondeterministic kernel (none is used on
     # CPU today; this keeps it so).
     torch.use_deterministic_algorithms(True)

@@ -61,14 +61,35 @@ class EmpiricalModel:
     def n_states(self) -> int:
         return len(self.states)
 
+    def observations(self) -> np.ndarray:
+        """``(S, obs_dim)``: the states in index order."""
+        return np.stack(self.states) if self.states else np.zeros((0, self.obs_dim), np.float32)
+
+    def arrays(self, prefix: str) -> dict[str, np.ndarray]:
+        """States and outcome rows ``(s, node, s', k)``, for a checkpoint."""
+        rows = [(s, n, s2, k) for (s, n), (s2, k) in self.outcomes.items()]
+        return {
+            f"{prefix}.states": self.observations(),
+            f"{prefix}.outcomes": np.asarray(rows, np.int64).reshape(-1, 4),
+        }
+
+    @classmethod
+    def from_arrays(cls, prefix: str, arrays: dict[str, np.ndarray]) -> EmpiricalModel:
+        states = arrays[f"{prefix}.states"]
+        model = cls(int(states.shape[1]))
+        for obs in states:
+            model._id(obs)
+        for s, n, s2, k in arrays[f"{prefix}.outcomes"].tolist():
+            model.outcomes[(s, n)] = (s2, k)
+        return model
+
     def tables(self, n_nodes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(obs (S, dim), next (S, N) with −1 where unseen, steps (S, N))``."""
         nxt = np.full((self.n_states, n_nodes), -1, np.int64)
         steps = np.ones((self.n_states, n_nodes), np.int64)
         for (s, n), (s2, k) in self.outcomes.items():
             nxt[s, n], steps[s, n] = s2, k
-        obs = np.stack(self.states) if self.states else np.zeros((0, self.obs_dim), np.float32)
-        return obs, nxt, steps
+        return self.observations(), nxt, steps
 
 
 @dataclass
