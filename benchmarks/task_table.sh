@@ -5,7 +5,8 @@
 # "complete" is skipped, so the script can be stopped and started again.
 # Usage: benchmarks/task_table.sh            then: python benchmarks/task_table.py
 # Subsets: ENVS="doorkey16_short" METHODS="lash lash_l1 lash_random_walk" SEEDS="0 1 2"
-# DISCOVER="skills.learner=dqn" adds overrides to every discover run.
+# DISCOVER="skills.learner=dqn" adds overrides to every discover run; TASKS="doorkey16_goal"
+# keeps only those task presets (DAGs are still made for their env).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=${ROOT:-outputs/bench}
@@ -13,6 +14,7 @@ SEEDS=${SEEDS:-"0 1 2 3 4 5 6 7 8 9"}
 ENVS=${ENVS:-"doorkey16_short doorkey8 fourrooms"}
 METHODS=${METHODS:-"lash lash_l1 lash_random_walk random dqn rnd dceo"}
 DISCOVER=${DISCOVER:-""}
+TASKS=${TASKS:-""}
 JOBS=${JOBS:-$(nproc)}
 COMMON="progress=false"
 
@@ -27,6 +29,7 @@ jobs() {
     exps=$env; [[ $env == doorkey16_short ]] && exps="doorkey16_short doorkey16_goal"
     [[ $env == fourrooms ]] && exps=""
     for exp in $exps; do
+      [[ -z $TASKS || " $TASKS " == *" $exp "* ]] || continue
       for s in $SEEDS; do
         dag="dag=$ROOT/dags/$env/seed$s/dag"
         wanted lash && echo "$ROOT/$exp/lash/seed$s solve experiment=$exp seed=$s $dag"

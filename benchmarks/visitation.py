@@ -1,8 +1,9 @@
 """Exploration coverage: a discovered DAG's explorers vs the primitive random walk.
 
 Loads the DAG of a `lash discover` run (e.g. DoorKey-16x16 with 100-step episodes) and walks the
-same number of primitive steps with (a) uniform random primitives, (b) the greedy explorer of
-Alg. 2 over the whole DAG, (c) a uniform random choice over the whole DAG, for several seeds.
+same number of primitive steps over primitives alone (uniform random walk, novelty, frontier)
+and over the whole DAG (the greedy explorer of Alg. 2, a uniform random choice, novelty,
+frontier), for several seeds.
 Reports states covered and, on DoorKey, in how many episodes the key was picked up and the door
 opened.
 
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -21,13 +23,21 @@ from rich.table import Table
 
 from lash_cli.envs.config import EnvConfig
 from lash_cli.envs.minigrid_env import make_env
-from lash_cli.explore import GreedyExplorer, RandomExplorer, coverage, explore
+from lash_cli.explore import (
+    Explorer,
+    FrontierExplorer,
+    GreedyExplorer,
+    NoveltyExplorer,
+    RandomExplorer,
+    coverage,
+    explore,
+)
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.storage import load_dag
 
 
-def walk(dag: SkillDAG, env_cfg: EnvConfig, explorer, steps: int, seed: int) -> dict:
+def walk(dag: SkillDAG, env_cfg: EnvConfig, explorer: Explorer, steps: int, seed: int) -> dict:
     walker = Walker(make_env(env_cfg, reward_free=True, seed=seed), dag, max_node_steps=1000)
     explore(walker, explorer, steps, np.random.default_rng(seed))
     return coverage(walker)
@@ -47,14 +57,19 @@ def main() -> None:
         {k: spec[k] for k in ("name", "size", "layout_seed", "max_steps", "task")}
     )
     primitives = SkillDAG(dag.env_spec, dag.primitive_names, dag.state_fields, dag.obs_dim)
-    walkers = {
-        "random walk (primitives)": (primitives, RandomExplorer()),
-        f"greedy, Alg. 2 ({dag.n_levels}-level DAG)": (dag, GreedyExplorer(epsilon=0.1)),
-        f"random over {dag.n_levels}-level DAG": (dag, RandomExplorer()),
+    n = dag.n_levels
+    walkers: dict[str, tuple[SkillDAG, Callable[[], Explorer]]] = {  # a fresh explorer per walk
+        "random walk (primitives)": (primitives, RandomExplorer),
+        "novelty (primitives)": (primitives, lambda: NoveltyExplorer(dag.obs_dim)),
+        "frontier (primitives)": (primitives, lambda: FrontierExplorer(dag.obs_dim)),
+        f"greedy, Alg. 2 ({n}-level DAG)": (dag, lambda: GreedyExplorer(epsilon=0.1)),
+        f"random over {n}-level DAG": (dag, RandomExplorer),
+        f"novelty over {n}-level DAG": (dag, lambda: NoveltyExplorer(dag.obs_dim)),
+        f"frontier over {n}-level DAG": (dag, lambda: FrontierExplorer(dag.obs_dim)),
     }
     results: dict[str, list[dict]] = {}
-    for name, (d, explorer) in walkers.items():
-        results[name] = [walk(d, env_cfg, explorer, args.steps, seed) for seed in range(args.seeds)]
+    for name, (d, make) in walkers.items():
+        results[name] = [walk(d, env_cfg, make(), args.steps, seed) for seed in range(args.seeds)]
 
     title = (
         f"{spec['name']} {spec['size']}x{spec['size']}, {spec['max_steps']}-step episodes, "

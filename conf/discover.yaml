@@ -2,7 +2,7 @@
 defaults:
   - env: fourrooms
   - laplacian: allo
-  - explorer: novelty
+  - explorer: frontier
   - agent: dqn
   - hydra: lash
   - _self_
@@ -32,6 +32,7 @@ skills:
   learner: planned         # planned: value iteration on the transitions this level saw, kept in the DAG (docs/RESULTS.md) | dqn: DQN on the eigen-purpose, as the paper
   replans: 5               # planned: times the plan is recomputed during skills.steps (behaviour follows it)
   fit_steps: 2000          # planned: gradient steps fitting the level's Q network to the plan
+  memory: run              # planned: the model keeps what the whole run saw (outcomes of frozen nodes stay true) | level: only this level's
 
 # The DQN core's settings for skills (conf/agent/dqn.yaml), where skills differ from tasks.
 # A skill acts for option_length decisions: a short horizon (γ=0.9) matches that and learns

@@ -93,6 +93,9 @@ def test_planned_discover_keeps_its_plans_in_the_dag_and_acts_by_them(run_lash, 
                     assert (
                         dag.greedy_action(s.node, table.obs[row]) == table.q[row, s.head].argmax()
                     )
+    # skills.memory=run (the default): level 2 plans on everything level 1 saw, and more.
+    seen = [{row.tobytes() for row in level.plans[0].obs} for level in dag.levels]
+    assert seen[0] < seen[1]
     # An edited plan file is refused like any weight file.
     plan_file = run / "dag" / manifest["levels"][0]["plans"][0]["file"]
     plan_file.write_bytes(plan_file.read_bytes()[:-8])

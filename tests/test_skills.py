@@ -13,6 +13,7 @@ from lash_cli.envs.graph import enumerate_states
 from lash_cli.envs.minigrid_env import make_env
 from lash_cli.errors import ConfigError
 from lash_cli.explore import (
+    FrontierExplorer,
     GreedyExplorer,
     NoveltyExplorer,
     RandomExplorer,
@@ -137,20 +138,43 @@ def test_novelty_explorer_tries_new_nodes_then_heads_for_the_least_visited_outco
     assert copy.visits.tolist() == nov.visits[: nov.model.n_states].tolist()
 
 
-def test_novelty_explorer_covers_more_of_doorkey_than_the_random_walk():
+def test_frontier_explorer_plans_its_way_to_the_nearest_untried_node():
+    dag = small_dag(levels=1)
+    n = dag.n_nodes
+    a, b, c = (np.array(v, np.float32) for v in ([0, 0], [1, 0], [2, 0]))
+    fr = FrontierExplorer(2)
+    for node in range(n):  # from a only node 0 leads on (to b); from b only node 1 (to c)
+        fr.observe(a, node, b if node == 0 else a, 1, 0.0, False)
+        fr.observe(b, node, c if node == 1 else b, 1, 0.0, False)
+    fr.observe(c, 0, c, 1, 0.0, False)  # c still has untried nodes 1..n-1
+    picks = {
+        (fr.select(a, dag, np.random.default_rng(i)), fr.select(b, dag, np.random.default_rng(i)))
+        for i in range(20)
+    }
+    assert picks == {(0, 1)}
+    assert {fr.select(c, dag, np.random.default_rng(i)) for i in range(50)} == set(range(1, n))
+    copy = FrontierExplorer(2)
+    copy.load_state(fr.state())
+    assert copy.select(a, dag, np.random.default_rng(0)) == 0
+    assert copy.select(b, dag, np.random.default_rng(0)) == 1
+
+
+def test_novelty_and_frontier_explorers_cover_more_of_doorkey_than_the_random_walk():
     cfg = EnvConfig(name="doorkey", size=16, max_steps=100, task="open_door")
     for seed in (0, 1):
         covered = {}
-        for name, explorer in (("random", RandomExplorer()), ("novelty", NoveltyExplorer(8))):
+        for explorer in (RandomExplorer(), NoveltyExplorer(8), FrontierExplorer(8)):
             env = make_env(cfg, reward_free=True, seed=seed)
             dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, 8)
             walker = Walker(env, dag, max_node_steps=50)
             explore(walker, explorer, 10_000, np.random.default_rng(seed))
             c = coverage(walker)
-            covered[name] = (c["states_covered"], c["episodes_has_key"])
-        # measured: 1033 vs 838 states and 29 vs 18 key episodes (seed 0), 996 vs 843, 30 vs 21
-        assert covered["novelty"][0] > 1.1 * covered["random"][0], covered
-        assert covered["novelty"][1] > covered["random"][1], covered
+            covered[type(explorer).__name__] = (c["states_covered"], c["episodes_has_key"])
+        # measured (states, key episodes), seed 0: random 838, 18; novelty 1033, 29; frontier
+        # 1488, 61. Seed 1: 843, 21; 996, 30; 1488, 62.
+        rand, nov, front = covered.values()
+        assert nov[0] > 1.1 * rand[0] and nov[1] > rand[1], covered
+        assert front[0] > 1.3 * nov[0] and front[1] > 1.5 * nov[1], covered
 
 
 def test_explore_fills_the_trajectory_buffer():

@@ -2,8 +2,9 @@
 
 Per level: explore ``explore_steps`` primitive steps with the current DAG, learn a Laplacian
 representation from all states gathered so far, turn eigenvectors (both signs) into skills
-learned by DQN over the current DAG, append them, and write the DAG folder, the level's
-eigenvectors and the metrics. The run folder is complete and loadable after every level."""
+over the current DAG (planned on the seen transitions, or learned by DQN), append them, and
+write the DAG folder, the level's eigenvectors and the metrics. The run folder is complete and
+loadable after every level."""
 
 from __future__ import annotations
 
@@ -64,15 +65,16 @@ def _resume(
     explorer: Explorer,
     rng: np.random.Generator,
     metrics: dict[str, Any],
-) -> tuple[int, dict[str, Any]]:
+) -> tuple[int, dict[str, Any], EmpiricalModel | None]:
     """Restore the last completed level from ``run/checkpoint.safetensors``; returns the level
-    to start at and the metrics so far. Without a checkpoint the run starts at level 1."""
+    to start at, the metrics so far and the planner's run-wide model (None if it has none).
+    Without a checkpoint the run starts at level 1."""
     found = open_checkpoint(run.root, config)
     if found is None:
         run.console.print(
             f"resume=true: no checkpoint in {run.root}, starting at level 1", soft_wrap=True
         )
-        return 1, metrics
+        return 1, metrics, None
     arrays, meta = found
     level = int(meta["level"])
     walker.dag = load_dag(run.root / "dag").up_to(level)  # a level saved after it is redone
@@ -81,8 +83,9 @@ def _resume(
     torch.set_rng_state(torch.from_numpy(arrays["torch_rng"]))
     rng.bit_generator.state = meta["rng"]
     walker.restore(meta["walker"])
+    model = EmpiricalModel.from_arrays("model", arrays) if "model.states" in arrays else None
     run.console.print(f"resumed {run.root} after level {level} of {cfg.levels}", soft_wrap=True)
-    return level + 1, dict(meta["metrics"])
+    return level + 1, dict(meta["metrics"]), model
 
 
 def discover(cfg: DiscoverConfig, run: Run, config_dict: dict[str, Any]) -> SkillDAG:
@@ -107,8 +110,9 @@ def discover(cfg: DiscoverConfig, run: Run, config_dict: dict[str, Any]) -> Skil
         "levels": [],
     }
     start = 1
+    model: EmpiricalModel | None = None
     if cfg.resume:
-        start, metrics = _resume(
+        start, metrics, model = _resume(
             cfg, run, config_dict, dag, trajectories, walker, explorer, rng, metrics
         )
         dag = walker.dag
@@ -123,8 +127,11 @@ def discover(cfg: DiscoverConfig, run: Run, config_dict: dict[str, Any]) -> Skil
             walker.visits.clear()
             first_episode = len(walker.episode_maxima)
             stage = f"level {level} explore"
-            # The planned learner's model holds every decision of the level, exploration's too.
-            model = EmpiricalModel(obs_dim) if cfg.skills.learner == "planned" else None
+            # The planned learner's model holds every decision of the level, exploration's too,
+            # and with skills.memory=run those of the levels before (frozen nodes, deterministic
+            # world: an outcome seen once stays true).
+            if model is None or cfg.skills.memory == "level":
+                model = EmpiricalModel(obs_dim) if cfg.skills.learner == "planned" else None
             walker.on_decision = model.record if model is not None else None
             with run.phase(f"level {level}/{cfg.levels} explore", cfg.explore_steps) as advance:
                 explore(walker, explorer, cfg.explore_steps, rng, advance)
@@ -258,6 +265,7 @@ def discover(cfg: DiscoverConfig, run: Run, config_dict: dict[str, Any]) -> Skil
                 {
                     **trajectories.arrays(),
                     **explorer.state(),
+                    **(model.arrays("model") if model and cfg.skills.memory == "run" else {}),
                     "torch_rng": torch.get_rng_state().numpy(),
                 },
                 {

@@ -17,14 +17,14 @@ from lash_cli.envs.config import EnvConfig
 from lash_cli.errors import ConfigError, reject_unknown_keys, typed
 from lash_cli.laplacian.config import LaplacianConfig
 
-EXPLORERS = ("greedy", "novelty", "random")
+EXPLORERS = ("frontier", "greedy", "novelty", "random")
 BASELINES = ("dqn", "rnd", "dceo", "random")
 ACTION_SETS = ("augmented", "options", "primitives")
 MODES = ("dqn", "random_walk")
 
 
 def explorer_settings(m: Mapping[str, Any]) -> dict[str, Any]:
-    """The ``explorer`` group: ``name`` (greedy | novelty | random); greedy has ``epsilon``."""
+    """The ``explorer`` group: ``name`` (frontier | greedy | novelty | random)."""
     cfg = dict(m)
     name = cfg.get("name")
     if name not in EXPLORERS:
@@ -199,9 +199,11 @@ class SkillLearningConfig:
     learner: str = "planned"  # planned: skills.planner | dqn: DQN on the eigen-purpose (paper)
     replans: int = 5  # planned: value iterations during the phase; behaviour follows the plan
     fit_steps: int = 2_000  # planned: gradient steps fitting the Q network to the plan
+    memory: str = "run"  # planned: the model holds what the whole run saw | level: this level's
 
 
 SKILL_LEARNERS = ("dqn", "planned")
+SKILL_MEMORIES = ("level", "run")
 
 
 @dataclass
@@ -247,6 +249,10 @@ class DiscoverConfig:
         if skills.learner not in SKILL_LEARNERS:
             raise ConfigError(
                 f"skills.learner={skills.learner!r} is unknown: allowed {', '.join(SKILL_LEARNERS)}"
+            )
+        if skills.memory not in SKILL_MEMORIES:
+            raise ConfigError(
+                f"skills.memory={skills.memory!r} is unknown: allowed {', '.join(SKILL_MEMORIES)}"
             )
         for key, low in (("replans", 1), ("fit_steps", 0)):
             if getattr(skills, key) < low:

@@ -2,7 +2,8 @@
 
 The environments are deterministic and a level's nodes are frozen, so one observed execution of
 node ``n`` from state ``s`` is its outcome ``(s', k)``. :class:`EmpiricalModel` keeps exactly the
-executions the skill phase saw (no state, action or transition that was not visited), value
+executions that were seen (no state, action or transition that was not visited: by default
+everything the run saw, ``skills.memory=level`` only the current level's phases), value
 iteration solves every skill's eigen-purpose SMDP on that model, and the level's Q network is
 then fitted to the planned values, so the DAG, its storage and its execution stay as they are.
 
