@@ -61,13 +61,23 @@ def test_disk_errors_become_one_line_with_status_3(capsys):
 
 
 def _start(tmp_path, *args):
+    import signal
     import subprocess
     import sys
     from pathlib import Path
 
     lash = str(Path(sys.executable).with_name("lash"))
+
+    def default_sigint() -> None:  # a shell's background job inherits SIGINT ignored
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+
     return subprocess.Popen(
-        [lash, *args], cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+        [lash, *args],
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=default_sigint,
     )
 
 
