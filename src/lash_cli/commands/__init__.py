@@ -110,8 +110,8 @@ def set_threads(setting: int) -> None:
 
     torch.set_num_threads(setting)
     # Adam's second moments and small gradients drift into denormal floats, which the CPU
-    # handles ~5x slower: flushing them to zero cut a DQN update from 2.5 to 1.9 ms
-    # (benchmarks/profile.py).
+    # handles far slower: flushing them to zero took `lash baseline experiment=doorkey16_short
+    # baseline=dqn budget=20000` from 1,227 to 1,418-1,463 env steps/s (docs/RESULTS.md).
     torch.set_flush_denormal(True)
     # Same seed and config, same numbers: refuse any nondeterministic kernel (none is used on
     # CPU today; this keeps it so).
