@@ -260,12 +260,13 @@ def discover(cfg: DiscoverConfig, run: Run, config_dict: dict[str, Any]) -> Skil
             run.write_metrics(metrics)
             sps = walker.env_steps / max(1e-9, time.time() - run.started)
             run.log("charts/SPS", sps, walker.env_steps)
+            kept = model if cfg.skills.memory == "run" else None  # the next level's model
             write_checkpoint(
                 run.root / CHECKPOINT,
                 {
                     **trajectories.arrays(),
                     **explorer.state(),
-                    **(model.arrays("model") if model and cfg.skills.memory == "run" else {}),
+                    **(kept.arrays("model") if kept is not None else {}),
                     "torch_rng": torch.get_rng_state().numpy(),
                 },
                 {
