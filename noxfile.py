@@ -13,18 +13,22 @@ TORCH = "torch==2.13.0"
 
 @nox.session
 def tests(session: nox.Session) -> None:
-    """The default test suite (fast; long experiments live in benchmarks/)."""
+    """The default test suite on two workers (fast; long experiments live in benchmarks/), with
+    the SLURM launcher plugin so its config is composed for real."""
     session.install(TORCH)
-    session.install("-e", ".[dev]")
-    session.run("pytest", *session.posargs, env={"OPENBLAS_NUM_THREADS": "1"})
+    session.install("-e", ".[dev,slurm]")
+    args = session.posargs or ["-n", "2"]
+    session.run("pytest", *args, env={"OPENBLAS_NUM_THREADS": "1"})
 
 
 @nox.session
 def lint(session: nox.Session) -> None:
-    """ruff check and ruff format --check."""
-    session.install("ruff>=0.6")
+    """ruff check, ruff format --check, and the import contract of pyproject.toml (layers that
+    data flows through one way, no import circle)."""
+    session.install("ruff>=0.6", "import-linter>=2.1")
     session.run("ruff", "check", "src", "tests", "benchmarks", "noxfile.py", "setup.py")
     session.run("ruff", "format", "--check", "src", "tests", "benchmarks", "noxfile.py", "setup.py")
+    session.run("lint-imports", env={"PYTHONPATH": "src"})
 
 
 @nox.session

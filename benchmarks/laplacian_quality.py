@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import os
 
-# OpenBLAS threads spinning after a numpy call steal the cores torch trains on (DESIGN.md:
-# 10x slower steps); this must be set before numpy is first imported.
+# OpenBLAS threads spinning after a numpy call steal the cores torch trains on (docs/laplacian.md);
+# this must be set before numpy is first imported.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
@@ -28,11 +28,10 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from lash_cli.buffers import TrajectoryBuffer  # noqa: E402
-from lash_cli.envs.config import EnvConfig  # noqa: E402
-from lash_cli.envs.graph import enumerate_states  # noqa: E402
-from lash_cli.envs.minigrid_env import make_env  # noqa: E402
-from lash_cli.laplacian.config import LaplacianConfig  # noqa: E402
-from lash_cli.laplacian.encoder import Encoder  # noqa: E402
+from lash_cli.config.env import EnvConfig  # noqa: E402
+from lash_cli.config.laplacian import LaplacianConfig  # noqa: E402
+from lash_cli.core.networks import Encoder  # noqa: E402
+from lash_cli.envs import enumerate_states, make_env  # noqa: E402
 from lash_cli.laplacian.exact import eigenvalue_groups, exact_eigenvectors, quality  # noqa: E402
 from lash_cli.laplacian.trainer import train_laplacian  # noqa: E402
 
@@ -150,17 +149,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--layout-seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2, help="torch.set_num_threads")
     parser.add_argument("--eval-every", type=int, default=250, help="steps between curve points")
-    for key in OVERRIDABLE:
+    for key in OVERRIDABLE:  # unset: conf/laplacian/<objective>.yaml's value, but steps
         kind = int if key in ("steps", "batch_size") else float
-        parser.add_argument(f"--{key.replace('_', '-')}", type=kind, default=None)
+        default = 5000 if key == "steps" else None  # the near-degenerate vectors 5-8 need them
+        parser.add_argument(f"--{key.replace('_', '-')}", type=kind, default=default)
     parser.add_argument(
         "--out", type=Path, default=Path("benchmarks/results/laplacian_quality.json")
     )
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
 
-    env_cfg = EnvConfig(
-        name="fourrooms",
+    env_cfg = EnvConfig.of(
+        "fourrooms",
         layout_seed=args.layout_seed,
         random_start=True,
         max_steps=args.episode_length,
@@ -182,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"seed {seed}: {len(buffer)} states collected in {data_seconds:.1f}s")
         for objective in args.objectives:
             for d in args.dims:
-                cfg = LaplacianConfig.from_mapping({"objective": objective, "d": d, **overrides})
+                cfg = LaplacianConfig.of(objective, d=d, **overrides)
                 result = run_one(cfg, buffer, graph.obs, laplacian, seed, args.eval_every)
                 result["seed"] = seed
                 results.append(result)

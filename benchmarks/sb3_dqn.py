@@ -30,9 +30,9 @@ import torch
 from rich.console import Console
 from rich.table import Table
 
-from lash_cli.commands import config_dir
-from lash_cli.envs.config import EnvConfig
-from lash_cli.envs.minigrid_env import make_env
+from lash_cli.config import config_dir
+from lash_cli.config.env import EnvConfig
+from lash_cli.envs import make_env
 
 LASH_MATCH = ["agent.double=false", "agent.replay=uniform"]
 
@@ -67,7 +67,7 @@ def run_sb3(cfg: dict[str, Any], budget: int, seed: int) -> dict[str, Any]:
     from stable_baselines3 import DQN
 
     agent, train = cfg["agent"], cfg["train"]
-    env = FirstSuccess(make_env(EnvConfig(**cfg["env"]), reward_free=False, seed=seed))
+    env = FirstSuccess(make_env(EnvConfig.parse(cfg["env"]), reward_free=False, seed=seed))
     model = DQN(
         "MlpPolicy",
         env,

@@ -21,9 +21,11 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from lash_cli.envs.config import EnvConfig
-from lash_cli.envs.minigrid_env import make_env
-from lash_cli.explore import (
+from lash_cli.config.env import EnvConfig
+from lash_cli.envs import make_env
+from lash_cli.skills.dag import SkillDAG
+from lash_cli.skills.execute import Walker
+from lash_cli.skills.explore import (
     Explorer,
     FrontierExplorer,
     GreedyExplorer,
@@ -32,13 +34,22 @@ from lash_cli.explore import (
     coverage,
     explore,
 )
-from lash_cli.skills.dag import SkillDAG
-from lash_cli.skills.execute import Walker
+from lash_cli.skills.model import OutcomeModel
 from lash_cli.skills.storage import load_dag
 
 
-def walk(dag: SkillDAG, env_cfg: EnvConfig, explorer: Explorer, steps: int, seed: int) -> dict:
-    walker = Walker(make_env(env_cfg, reward_free=True, seed=seed), dag, max_node_steps=1000)
+def walk(
+    dag: SkillDAG,
+    env_cfg: EnvConfig,
+    make: Callable[[OutcomeModel], Explorer],
+    steps: int,
+    seed: int,
+) -> dict:
+    """One walk; the explorer reads a fresh outcome model that hears every decision."""
+    model = OutcomeModel(dag.obs_dim)
+    env = make_env(env_cfg, reward_free=True, seed=seed)
+    walker = Walker(env, dag, max_node_steps=1000, on_decision=model.record)
+    explorer = make(model)
     explore(walker, explorer, steps, np.random.default_rng(seed))
     return coverage(walker)
 
@@ -53,23 +64,21 @@ def main() -> None:
 
     dag = load_dag(args.run / "dag")
     spec = dag.env_spec
-    env_cfg = EnvConfig.from_mapping(
-        {k: spec[k] for k in ("name", "size", "layout_seed", "max_steps", "task")}
-    )
+    env_cfg = EnvConfig.from_spec(spec)
     primitives = SkillDAG(dag.env_spec, dag.primitive_names, dag.state_fields, dag.obs_dim)
     n = dag.n_levels
-    walkers: dict[str, tuple[SkillDAG, Callable[[], Explorer]]] = {  # a fresh explorer per walk
-        "random walk (primitives)": (primitives, RandomExplorer),
-        "novelty (primitives)": (primitives, lambda: NoveltyExplorer(dag.obs_dim)),
-        "frontier (primitives)": (primitives, lambda: FrontierExplorer(dag.obs_dim)),
-        f"greedy, Alg. 2 ({n}-level DAG)": (dag, lambda: GreedyExplorer(epsilon=0.1)),
-        f"random over {n}-level DAG": (dag, RandomExplorer),
-        f"novelty over {n}-level DAG": (dag, lambda: NoveltyExplorer(dag.obs_dim)),
-        f"frontier over {n}-level DAG": (dag, lambda: FrontierExplorer(dag.obs_dim)),
+    walkers: dict[str, tuple[SkillDAG, Callable[[OutcomeModel], Explorer]]] = {
+        "random walk (primitives)": (primitives, lambda m: RandomExplorer()),
+        "novelty (primitives)": (primitives, NoveltyExplorer),
+        "frontier (primitives)": (primitives, FrontierExplorer),
+        f"greedy, Alg. 2 ({n}-level DAG)": (dag, lambda m: GreedyExplorer(epsilon=0.1)),
+        f"random over {n}-level DAG": (dag, lambda m: RandomExplorer()),
+        f"novelty over {n}-level DAG": (dag, NoveltyExplorer),
+        f"frontier over {n}-level DAG": (dag, FrontierExplorer),
     }
     results: dict[str, list[dict]] = {}
     for name, (d, make) in walkers.items():
-        results[name] = [walk(d, env_cfg, make(), args.steps, seed) for seed in range(args.seeds)]
+        results[name] = [walk(d, env_cfg, make, args.steps, seed) for seed in range(args.seeds)]
 
     title = (
         f"{spec['name']} {spec['size']}x{spec['size']}, {spec['max_steps']}-step episodes, "

@@ -29,15 +29,15 @@ skills:
   epsilon_start: 1.0       # ε-greedy of the followed skill, linear from ...
   epsilon_end: 0.05        # ... to ...
   epsilon_fraction: 0.5    # ... over this share of skills.steps
-  learner: planned         # planned: value iteration on the transitions this level saw, kept in the DAG (docs/RESULTS.md) | dqn: DQN on the eigen-purpose, as the paper
+  learner: planned         # planned: value iteration on the outcome model (what was seen), kept in the DAG | dqn: the off-policy learner on the eigen-purpose, as the paper
   replans: 5               # planned: times the plan is recomputed during skills.steps (behaviour follows it)
   fit_steps: 2000          # planned: gradient steps fitting the level's Q network to the plan
   memory: run              # planned: the model keeps what the whole run saw (outcomes of frozen nodes stay true) | level: only this level's
 
-# The DQN core's settings for skills (conf/agent/dqn.yaml), where skills differ from tasks.
-# A skill acts for option_length decisions: a short horizon (γ=0.9) matches that and learns
-# far better than γ=0.99 (exact optimality of level-1 skills on DoorKey-16x16 at train_freq 2:
-# 0.89 vs 0.52, docs/RESULTS.md); frequent target copies propagate values faster.
+# The off-policy learner's settings for skills (conf/agent/dqn.yaml), where skills differ from
+# tasks. A skill acts for option_length decisions: a short horizon (γ=0.9) matches that and
+# learned far better than γ=0.99 (docs/RESULTS.md); frequent target copies propagate values
+# faster. The planned learner plans with this γ too.
 agent:
   gamma: 0.9
   target_update: 100

@@ -140,7 +140,10 @@ def test_bad_task_input_is_one_line_and_overwrites_nothing(run_lash, tmp_path, d
         ([f"dag={dag}", "budget=-5"], "budget=-5 is invalid"),
         ([f"dag={dag}", "budget=abc"], "budget='abc' is invalid: must be an integer"),
         ([f"dag={dag}", "train.eval_epsilon=2"], "train.eval_epsilon=2.0 is invalid"),
-        ([f"dag={dag}", "agent.replay=sorted"], "agent.replay='sorted' is invalid"),
+        (
+            [f"dag={dag}", "agent.replay=sorted"],
+            "agent.replay='sorted' is unknown: allowed prioritized, uniform",
+        ),
     ]
     for overrides, message in cases:
         out = run_lash("solve", *TINY_TASK, *overrides)
@@ -155,12 +158,12 @@ def test_bad_task_input_is_one_line_and_overwrites_nothing(run_lash, tmp_path, d
 
 
 def test_options_with_an_empty_dag_is_refused(run_lash, tmp_path):
-    from lash_cli.envs.config import EnvConfig
-    from lash_cli.envs.minigrid_env import make_env
+    from lash_cli.config.env import EnvConfig
+    from lash_cli.envs import make_env
     from lash_cli.skills.dag import SkillDAG
     from lash_cli.skills.storage import save_dag
 
-    env = make_env(EnvConfig(name="doorkey", size=6), reward_free=True)
+    env = make_env(EnvConfig.of("doorkey", size=6), reward_free=True)
     empty = save_dag(
         SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_dim),
         tmp_path / "empty",

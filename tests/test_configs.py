@@ -1,20 +1,43 @@
-"""Every shipped config composes and validates (lightning-hydra-template style)."""
+"""Every shipped config composes and validates, and the README's defaults are the shipped ones."""
 
 import itertools
+import re
+from pathlib import Path
 
 import pytest
+import yaml
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf
 
-from lash_cli.commands import config_dir
-from lash_cli.schema import DiscoverConfig
+from lash_cli.config import config_dir
+from lash_cli.config.discover import DiscoverConfig
+from lash_cli.config.evaluate import EvaluateConfig
+from lash_cli.config.task import TaskRunConfig
 
 ROOT = config_dir()
+README = Path(__file__).resolve().parents[1] / "README.md"
+COMMANDS = ("discover", "solve", "baseline", "evaluate")
 
 
 def options(group: str) -> list[str]:
     return sorted(p.stem for p in (ROOT / group).glob("*.yaml"))
+
+
+def composed(command: str, overrides=(), hydra: bool = False):
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(ROOT), version_base="1.3"):
+        return compose(command, overrides=list(overrides), return_hydra_config=hydra)
+
+
+def parse(command: str, cfg) -> object:
+    plain = OmegaConf.to_container(cfg, resolve=False)
+    plain.pop("hydra", None)
+    if command == "discover":
+        return DiscoverConfig.parse(plain)
+    if command == "evaluate":
+        return EvaluateConfig.parse(plain)
+    return TaskRunConfig.from_mapping(plain)
 
 
 @pytest.mark.parametrize(
@@ -22,15 +45,80 @@ def options(group: str) -> list[str]:
     list(itertools.product(options("env"), options("laplacian"), options("explorer"))),
 )
 def test_discover_config_composes_and_validates(env, laplacian, explorer):
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(ROOT), version_base="1.3"):
-        cfg = compose(
-            "discover", overrides=[f"env={env}", f"laplacian={laplacian}", f"explorer={explorer}"]
-        )
-    plain = OmegaConf.to_container(cfg, resolve=True)
-    dcfg = DiscoverConfig.from_mapping(plain)
+    cfg = composed("discover", [f"env={env}", f"laplacian={laplacian}", f"explorer={explorer}"])
+    dcfg = parse("discover", cfg)
     assert dcfg.env.name == env and dcfg.laplacian.objective == laplacian
-    assert dcfg.explorer["name"] == explorer
+    assert dcfg.explorer.name == explorer
+
+
+@pytest.mark.parametrize("preset", [None, *options("experiment")])
+@pytest.mark.parametrize("command", COMMANDS[:3])
+def test_every_command_and_preset_validates(command, preset):
+    extra = [f"experiment={preset}"] if preset else []
+    choices = options("baseline") if command == "baseline" else [None]
+    for choice in choices:
+        cfg = composed(command, [*extra, *([f"baseline={choice}"] if choice else [])])
+        run = parse(command, cfg)
+        if preset:
+            assert run.env.name == cfg.env.name == "doorkey"
+        if choice:
+            assert run.method == choice
+
+
+def test_evaluate_config_validates():
+    assert parse("evaluate", composed("evaluate")).runs == ["outputs/multirun"]
+
+
+def readme_tables() -> dict[str, list[list[str]]]:
+    """README tables by their first header cell, cells stripped."""
+    tables: dict[str, list[list[str]]] = {}
+    rows: list[list[str]] = []
+    for line in [*README.read_text().splitlines(), ""]:
+        if line.startswith("|"):
+            rows.append([c.strip() for c in line.strip().strip("|").split("|")])
+        elif rows:
+            tables[rows[0][0]] = [r for r in rows[2:]]
+            rows = []
+    return tables
+
+
+def literal(cell: str):
+    """The backticked value of a README cell, as YAML reads it."""
+    found = re.match(r"`([^`]*)`", cell)
+    assert found, f"README cell {cell!r} has no `value`"
+    return yaml.safe_load(found.group(1))
+
+
+@pytest.mark.parametrize("command", COMMANDS[:3])
+def test_readme_defaults_are_the_composed_ones(command):
+    tables = readme_tables()
+    title = f"`lash {command}` key"
+    assert title in tables, f"README has no defaults table headed {title!r}"
+    cfg = composed(command, hydra=True)
+    choices = cfg.hydra.runtime.choices
+    missing = object()
+    for row in tables[title]:
+        key, default = literal(row[0]), literal(row[1])
+        if key in choices:
+            actual = choices[key]
+        else:
+            actual = OmegaConf.select(cfg, key, default=missing)
+            assert actual is not missing, f"README names {key}, which lash {command} lacks"
+            actual = OmegaConf.to_container(actual) if OmegaConf.is_config(actual) else actual
+        assert actual == default, f"README says {key}={default!r}, lash {command} has {actual!r}"
+
+
+def test_readme_presets_are_the_shipped_ones():
+    rows = readme_tables()["preset"]
+    assert sorted(literal(r[0]) for r in rows) == options("experiment")
+    for row in rows:
+        cfg = composed("solve", [f"experiment={literal(row[0])}"])
+        for cell, key in zip(
+            row[1:7],
+            ("env.name", "env.size", "env.layout_seed", "env.max_steps", "env.task", "budget"),
+            strict=True,
+        ):
+            assert literal(cell) == OmegaConf.select(cfg, key), (row[0], key)
 
 
 def test_launcher_configs_exist():
@@ -38,10 +126,7 @@ def test_launcher_configs_exist():
 
 
 def test_slurm_launcher_composes_with_the_plugin():
-    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(ROOT), version_base="1.3"):
-        cfg = compose("discover", overrides=["hydra/launcher=slurm"], return_hydra_config=True)
+    cfg = composed("discover", ["hydra/launcher=slurm"], hydra=True)
     launcher = cfg.hydra.launcher
     assert launcher._target_.endswith("SlurmLauncher")
     assert launcher.cpus_per_task == 1 and launcher.timeout_min >= 10

@@ -12,17 +12,18 @@ from minigrid.core.grid import Grid
 from minigrid.envs import DoorKeyEnv, FourRoomsEnv
 from minigrid.minigrid_env import MiniGridEnv
 
-from lash_cli.envs.config import ENV_NAMES, EnvConfig
+from lash_cli.config import defaults
+from lash_cli.config.env import ENV_NAMES, EnvConfig
+from lash_cli.core.errors import ConfigError
+from lash_cli.envs import LashEnv, make_env
 from lash_cli.envs.graph import enumerate_states
-from lash_cli.envs.minigrid_env import LashEnv, make_env
-from lash_cli.errors import ConfigError
 
 RIGHT, DOWN, LEFT, UP, PICKUP, TOGGLE = range(6)
 DX = (1, 0, -1, 0)
 DY = (0, 1, 0, -1)
 
-FOURROOMS = EnvConfig()
-DOORKEY = EnvConfig(name="doorkey", size=8)
+FOURROOMS = EnvConfig.of("fourrooms")
+DOORKEY = EnvConfig.of("doorkey", size=8)
 
 
 def facing(env: LashEnv, pos: tuple[int, int], **fixed: int) -> tuple[int, ...]:
@@ -79,7 +80,7 @@ def test_fourrooms_has_260_states_all_free_cells() -> None:
 def test_doorkey_state_counts() -> None:
     # Measured once and pinned: a change here means the dynamics or the state definition changed.
     assert enumerate_states(DOORKEY).n_states == 251
-    assert enumerate_states(EnvConfig(name="doorkey", size=16)).n_states == 1856
+    assert enumerate_states(EnvConfig.of("doorkey", size=16)).n_states == 1856
 
 
 def minigrid_of(cfg: EnvConfig) -> MiniGridEnv:
@@ -108,7 +109,7 @@ def minigrid_state(ref: MiniGridEnv, env: LashEnv) -> tuple[int, ...]:
     return (x, y, int(ref.agent_dir), int(ref.carrying is not None), int(door.is_open))
 
 
-@pytest.mark.parametrize("cfg", [FOURROOMS, DOORKEY, EnvConfig(name="doorkey", size=5)])
+@pytest.mark.parametrize("cfg", [FOURROOMS, DOORKEY, EnvConfig.of("doorkey", size=5)])
 def test_dynamics_match_minigrid_step_along_a_walk(cfg: EnvConfig) -> None:
     ours = make_env(cfg, reward_free=True)
     ours.reset()
@@ -224,7 +225,7 @@ def test_layout_identical_across_resets(cfg: EnvConfig) -> None:
 
 def test_layout_differs_across_layout_seeds() -> None:
     specs = [
-        make_env(EnvConfig(name="doorkey", size=8, layout_seed=s), reward_free=True).spec_dict()
+        make_env(EnvConfig.of("doorkey", size=8, layout_seed=s), reward_free=True).spec_dict()
         for s in range(4)
     ]
     layouts = {(tuple(s["start"]), tuple(s["key"]), tuple(s["door"])) for s in specs}
@@ -256,7 +257,7 @@ def test_observations() -> None:
 
 
 def test_reward_free_never_terminates_and_truncates_at_episode_length() -> None:
-    env = make_env(EnvConfig(max_steps=30), reward_free=True)
+    env = make_env(EnvConfig.of("fourrooms", max_steps=30), reward_free=True)
     for _ in range(3):
         env.reset()
         state, action = next_to_goal(env)
@@ -273,8 +274,8 @@ def test_reward_free_never_terminates_and_truncates_at_episode_length() -> None:
     "cfg",
     [
         FOURROOMS,
-        EnvConfig(name="doorkey", size=8, task="reach_goal"),
-        EnvConfig(name="doorkey", size=8, task="open_door"),
+        EnvConfig.of("doorkey", size=8, task="reach_goal"),
+        EnvConfig.of("doorkey", size=8, task="open_door"),
     ],
 )
 def test_task_mode_terminates_with_reward_on_success(cfg: EnvConfig) -> None:
@@ -334,7 +335,7 @@ def test_adjacency_and_laplacian(cfg: EnvConfig) -> None:
 
 
 def test_enumerate_states_returns_independent_copies() -> None:
-    graph = enumerate_states(EnvConfig(random_start=True, max_steps=5))
+    graph = enumerate_states(EnvConfig.of("fourrooms", random_start=True, max_steps=5))
     graph.next_state[:] = 0
     graph.states.clear()
     again = enumerate_states(FOURROOMS)
@@ -345,19 +346,19 @@ def test_enumerate_states_returns_independent_copies() -> None:
 
 
 def test_random_start_covers_many_states() -> None:
-    cfg = EnvConfig(random_start=True)
+    cfg = EnvConfig.of("fourrooms", random_start=True)
     env = make_env(cfg, reward_free=True, seed=0)
     starts = [env.reset()[1]["state"] for _ in range(2000)]
     assert len(set(starts)) > 250
     again = make_env(cfg, reward_free=True, seed=0)
     assert [again.reset()[1]["state"] for _ in range(50)] == starts[:50]
-    dk = make_env(EnvConfig(name="doorkey", size=8, random_start=True), reward_free=True, seed=1)
+    dk = make_env(EnvConfig.of("doorkey", size=8, random_start=True), reward_free=True, seed=1)
     dk_starts = {dk.reset()[1]["state"] for _ in range(2000)}
     assert len(dk_starts) > 200 and {s[3] for s in dk_starts} == {0, 1}
 
 
 def test_random_start_in_task_mode_never_starts_solved() -> None:
-    env = make_env(EnvConfig(random_start=True), reward_free=False, seed=0)
+    env = make_env(EnvConfig.of("fourrooms", random_start=True), reward_free=False, seed=0)
     assert all(env.reset()[1]["state"] != env.goal for _ in range(1000))
 
 
@@ -381,23 +382,25 @@ def test_random_start_in_task_mode_never_starts_solved() -> None:
 )
 def test_bad_input_gives_one_line_config_error(mapping: dict[str, object], named: str) -> None:
     with pytest.raises(ConfigError) as excinfo:
-        EnvConfig.from_mapping(mapping)
+        EnvConfig.parse({**defaults("env/fourrooms"), **mapping})
     message = str(excinfo.value)
     assert "\n" not in message and named in message
 
 
 def test_config_error_messages_list_allowed_values() -> None:
-    with pytest.raises(ConfigError, match="fourrooms"):
-        EnvConfig(name="maze").validate()
+    with pytest.raises(ConfigError, match="allowed fourrooms, doorkey"):
+        EnvConfig.parse({**defaults("env/fourrooms"), "name": "maze"})
     with pytest.raises(ConfigError, match="allowed keys are name, size"):
-        EnvConfig.from_mapping({"sise": 8})
+        EnvConfig.of("doorkey", sise=8)
+    with pytest.raises(ConfigError, match="env.size is missing"):
+        EnvConfig.parse({k: v for k, v in defaults("env/doorkey").items() if k != "size"})
     with pytest.raises(ConfigError, match="open_door"):
-        make_env(EnvConfig(name="doorkey", task="reach"), reward_free=False)
+        EnvConfig.of("doorkey", task="reach")
     assert ENV_NAMES == ("fourrooms", "doorkey")
 
 
 def test_doorkey_minimum_size_is_minigrids() -> None:
-    make_env(EnvConfig(name="doorkey", size=5), reward_free=True).reset()
+    make_env(EnvConfig.of("doorkey", size=5), reward_free=True).reset()
     with pytest.raises(ValueError):
         DoorKeyEnv(size=4).reset(seed=0)
 
@@ -405,8 +408,8 @@ def test_doorkey_minimum_size_is_minigrids() -> None:
 def test_from_mapping_accepts_omegaconf() -> None:
     omegaconf = pytest.importorskip("omegaconf")
     node = omegaconf.OmegaConf.create({"name": "doorkey", "size": 16, "max_steps": 100})
-    cfg = EnvConfig.from_mapping(node)
-    assert cfg == EnvConfig(name="doorkey", size=16, max_steps=100)
+    cfg = EnvConfig.parse({**defaults("env/doorkey"), **node})
+    assert cfg == EnvConfig.of("doorkey", size=16, max_steps=100)
     assert cfg.episode_length == 100
 
 

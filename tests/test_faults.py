@@ -108,14 +108,14 @@ def test_sigint_during_discover_keeps_the_completed_levels(tmp_path):
 
     from lash_cli.skills.storage import load_dag
 
-    args = [*TINY, "levels=3", "skills.steps=5000", "hydra.run.dir=run"]
+    # each level takes seconds and 19 are left when level 1 is saved: the signal always lands
+    # mid-run, and a run that finished first fails the test instead of passing it
+    args = [*TINY, "levels=20", "hydra.run.dir=run"]
     proc = _start(tmp_path, "discover", *args)
     _wait_for(tmp_path / "run" / "dag" / "manifest.json")
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     m = json.loads((tmp_path / "run" / "metrics.json").read_text())
-    if m["status"] == "complete":  # it finished before the signal arrived
-        return
     assert proc.returncode == 130 and "interrupted (SIGINT)" in err
     assert m["status"] == "interrupted"
     assert load_dag(tmp_path / "run" / "dag").n_levels == len(m["levels"]) >= 1

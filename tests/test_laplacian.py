@@ -11,9 +11,11 @@ import pytest
 import torch
 
 from lash_cli.buffers import TrajectoryBuffer
-from lash_cli.errors import ConfigError
-from lash_cli.laplacian.config import LaplacianConfig
-from lash_cli.laplacian.encoder import Encoder
+from lash_cli.config import defaults
+from lash_cli.config.laplacian import LaplacianConfig
+from lash_cli.core.errors import ConfigError
+from lash_cli.core.networks import Encoder
+from lash_cli.core.spaces import ObsSpec
 from lash_cli.laplacian.exact import (
     eigenvalue_groups,
     exact_eigenvectors,
@@ -141,9 +143,10 @@ def test_eigenvalue_groups() -> None:
 def test_config_from_mapping_and_errors() -> None:
     from omegaconf import OmegaConf
 
-    cfg = LaplacianConfig.from_mapping(OmegaConf.create({"objective": "allo", "hidden": [64, 32]}))
+    node = OmegaConf.create({**defaults("laplacian/ggdo"), "objective": "allo", "hidden": [64, 32]})
+    cfg = LaplacianConfig.parse(node)
     assert cfg.objective == "allo" and cfg.hidden == (64, 32)
-    assert LaplacianConfig.from_mapping({"lr": 1}).lr == 1.0
+    assert LaplacianConfig.of("allo", lr=1).lr == 1.0
     bad = [
         ({"objective": "gdo"}, "laplacian.objective", "ggdo"),
         ({"d": 1}, "laplacian.d", ">= 2"),
@@ -156,7 +159,7 @@ def test_config_from_mapping_and_errors() -> None:
     ]
     for mapping, key, allowed in bad:
         with pytest.raises(ConfigError) as err:
-            LaplacianConfig.from_mapping(mapping)
+            LaplacianConfig.of("allo", **mapping)
         message = str(err.value)
         assert key in message and allowed in message and "\n" not in message, message
 
@@ -205,9 +208,11 @@ def one_torch_thread():  # type: ignore[no-untyped-def]
     torch.set_num_threads(before)
 
 
-def test_learner_recovers_a_grid_laplacian(grid) -> None:  # type: ignore[no-untyped-def]
+@pytest.mark.parametrize("objective", ["ggdo", "allo"])
+def test_learner_recovers_a_grid_laplacian(grid, objective) -> None:  # type: ignore[no-untyped-def]
+    """Each shipped objective, its shipped batch, rates and offsets, on a 7x7 grid."""
     buffer, obs, laplacian = grid
-    cfg = LaplacianConfig(d=4, hidden=(128, 128), steps=800)  # default GGDO, batch, lr, offsets
+    cfg = LaplacianConfig.of(objective, d=4, hidden=[128, 128], steps=800)
     logged: dict[str, list[float]] = {}
     done: list[int] = []
     encoder, stats = train_laplacian(
@@ -219,9 +224,9 @@ def test_learner_recovers_a_grid_laplacian(grid) -> None:  # type: ignore[no-unt
     )
     q = quality(encoder, obs, laplacian, ks=(3, 4, 8))
     # First 3 of the 7x7 grid: the constant and the degenerate x/y half-waves (λ = 0, .198, .198;
-    # λ4 = .396). ov3 >= .994 for 10 of 10 seeds here; the 4th (the x*y product wave) is sometimes
-    # left in a slot held by a λ = .753 wave at this budget (ov4 ~ .8 for 5 of 10 seeds), the slow
-    # GGDO escape docs/laplacian.md describes, so it is not asserted.
+    # λ4 = .396). Both objectives recover them for every seed tried (ov3 >= .994); the 4th (the
+    # x*y product wave) is often left in a slot held by a λ = .753 wave at this budget (ov4 .75-.99
+    # over seeds, for both), the slow escape docs/laplacian.md describes, so it is not asserted.
     assert q["overlap_3"] >= 0.95, q
     assert "overlap_8" not in q and {"overlap_4", "group_overlap_2-3", "cosine_4"} <= set(q)
     assert json.loads(json.dumps(q)) == q
@@ -235,7 +240,7 @@ def test_learner_recovers_a_grid_laplacian(grid) -> None:  # type: ignore[no-unt
 def test_allo_trains_and_logs_duals(grid) -> None:  # type: ignore[no-untyped-def]
     """A smoke run (ALLO's quality is measured by benchmarks/laplacian_quality.py)."""
     buffer, _, _ = grid
-    cfg = LaplacianConfig(objective="allo", d=4, hidden=(64,), steps=100, dual_lr=1e-2)
+    cfg = LaplacianConfig.of("allo", d=4, hidden=[64], steps=100, dual_lr=1e-2)
     logged: dict[str, tuple[float, int]] = {}
     _, stats = train_laplacian(
         cfg, buffer, seed=0, log=lambda tag, v, s: logged.__setitem__(tag, (v, s)), step_offset=1000
@@ -247,7 +252,7 @@ def test_allo_trains_and_logs_duals(grid) -> None:  # type: ignore[no-untyped-de
 
 def test_training_is_seeded_and_leaves_global_rng_alone(grid) -> None:  # type: ignore[no-untyped-def]
     buffer, obs, _ = grid
-    cfg = LaplacianConfig(d=3, hidden=(32,), steps=20)
+    cfg = LaplacianConfig.of("ggdo", d=3, hidden=[32], steps=20)
     state = torch.get_rng_state()
     a, _ = train_laplacian(cfg, buffer, seed=3)
     b, _ = train_laplacian(cfg, buffer, seed=3)
@@ -258,4 +263,5 @@ def test_training_is_seeded_and_leaves_global_rng_alone(grid) -> None:  # type: 
     warm, _ = train_laplacian(cfg, buffer, seed=5, encoder=a)
     assert warm is a
     with pytest.raises(ValueError, match="laplacian.d"):
-        train_laplacian(LaplacianConfig(d=5, steps=1), buffer, seed=0, encoder=Encoder(2, 3, (8,)))
+        wrong = Encoder(ObsSpec.vector(2), 3, (8,))
+        train_laplacian(cfg.replace(d=5, steps=1), buffer, seed=0, encoder=wrong)

@@ -1,4 +1,4 @@
-"""The planned skill learner: value iteration on the empirical model, checked against closed
+"""The outcome model and the planned skill learner: value iteration checked against closed
 forms, and the network fitted to it."""
 
 import json
@@ -8,15 +8,17 @@ import pytest
 import torch
 
 from conftest import TINY
-from lash_cli.agents.dqn import QNetwork
-from lash_cli.skills.planner import EmpiricalModel, fit_network, plan
+from lash_cli.core.networks import QNetwork
+from lash_cli.core.spaces import ObsSpec
+from lash_cli.skills.model import OutcomeModel
+from lash_cli.skills.planner import fit_network, plan
 from lash_cli.skills.storage import DAGError, load_dag
 
 
-def chain(n: int) -> EmpiricalModel:
+def chain(n: int) -> OutcomeModel:
     """States 0..n-1 on a line; node 0 steps left, node 1 right (walls hold), node 2 is a
     two-step jump right seen only from state 0."""
-    model = EmpiricalModel(obs_dim=1)
+    model = OutcomeModel(obs_dim=1)
     obs = [np.array([float(i)], np.float32) for i in range(n)]
     for i in range(n):
         model.add(obs[i], 0, obs[max(0, i - 1)], 1)
@@ -27,15 +29,41 @@ def chain(n: int) -> EmpiricalModel:
 
 def test_model_keeps_states_in_order_and_marks_unseen_outcomes():
     model = chain(4)
-    obs, nxt, steps = model.tables(n_nodes=3)
-    assert model.n_states == 4 and obs[:, 0].tolist() == [0, 1, 2, 3]
+    nxt, steps = model.tables(n_nodes=3)
+    assert model.n_states == 4 and model.observations()[:, 0].tolist() == [0, 1, 2, 3]
     assert nxt[:, 1].tolist() == [1, 2, 3, 3] and nxt[:, 2].tolist() == [2, -1, -1, -1]
-    assert steps[0, 2] == 2
+    assert steps[0, 2] == 2 and model.pairs == 9
+    assert model.visits().tolist() == [2, 2, 3, 2]  # arrivals; s2 also by the jump
+    copy = OutcomeModel(obs_dim=1)
+    copy.load_state_dict(model.state_dict())
+    assert copy.get(np.array([2.0], np.float32)) == 2 and copy.pairs == 9
+    np.testing.assert_array_equal(copy.tables(3)[0], nxt)
+
+
+def test_tables_grow_by_what_is_added():
+    model = chain(3)
+    rows = model._next.shape[0]
+    for node in range(3, 40):  # a column at a time, as lookups of new nodes do
+        model.tables(node + 1)
+        model.add(np.array([0.0], np.float32), node, np.array([1.0], np.float32), 1)
+    assert model._next.shape == (rows, 40) and model.n_nodes == 40
+
+
+def test_a_level_view_keeps_only_what_that_level_saw():
+    model = chain(3)  # seen at level 0
+    model.level = 1
+    a, b = np.array([0.0], np.float32), np.array([1.0], np.float32)
+    model.add(a, 1, b, 1)  # seen again at level 1
+    model.add(a, 3, b, 4)  # a new node of level 1
+    nxt, _ = model.tables(n_nodes=4, level=1)
+    assert nxt[0].tolist() == [-1, 1, -1, 1] and (nxt[1:] == -1).all()
+    assert model.tables(n_nodes=4)[0][0].tolist() == [0, 1, 2, 1]
 
 
 def test_value_iteration_matches_the_closed_form_on_a_chain():
     n, gamma = 6, 0.9
-    obs, nxt, steps = chain(n).tables(n_nodes=3)
+    model = chain(n)
+    obs, (nxt, steps) = model.observations(), model.tables(n_nodes=3)
     f = np.stack([obs[:, 0], -obs[:, 0]], 1)  # skill 0: go right; skill 1: go left
     p = plan(f, nxt, steps, gamma)
     # Going right from i earns 1 per step until the wall: V(i) = Σ_{t < n-1-i} γ^t.
@@ -51,22 +79,22 @@ def test_value_iteration_matches_the_closed_form_on_a_chain():
 
 
 def test_a_state_without_outcomes_is_worth_zero():
-    model = EmpiricalModel(obs_dim=1)
+    model = OutcomeModel(obs_dim=1)
     a, b = np.zeros(1, np.float32), np.ones(1, np.float32)
     model.add(a, 0, b, 1)  # b was reached but nothing was ever executed from it
-    obs, nxt, steps = model.tables(n_nodes=1)
-    p = plan(obs.copy(), nxt, steps, gamma=0.5)
+    nxt, steps = model.tables(n_nodes=1)
+    p = plan(model.observations().copy(), nxt, steps, gamma=0.5)
     assert p.q[0, 0, 0] == pytest.approx(1.0) and p.greedy(0, 1) is None
 
 
 def test_fitted_network_picks_the_planned_nodes():
     n = 12
-    obs, nxt, steps = chain(n).tables(n_nodes=3)
-    obs = obs / n
+    model = chain(n)
+    obs, (nxt, steps) = model.observations() / n, model.tables(n_nodes=3)
     f = np.stack([obs[:, 0], -obs[:, 0]], 1) * n
     target = plan(f, nxt, steps, gamma=0.9)
     torch.manual_seed(0)
-    net = QNetwork(obs_dim=1, n_actions=3, n_heads=2, hidden=(64, 64))
+    net = QNetwork(ObsSpec.vector(1), n_actions=3, n_heads=2, hidden=(64, 64))
     stats = fit_network(net, [0, 1], obs, target, [0, 1], steps=1500, lr=3e-3, seed=0)
     assert stats["skills/fit_agreement"] >= 0.95, stats
     with torch.no_grad():

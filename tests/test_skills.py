@@ -7,27 +7,29 @@ import numpy as np
 import pytest
 import torch
 
-from lash_cli.agents.dqn import QNetwork
-from lash_cli.envs.config import EnvConfig
-from lash_cli.envs.graph import enumerate_states
-from lash_cli.envs.minigrid_env import make_env
-from lash_cli.errors import ConfigError
-from lash_cli.explore import (
+from lash_cli.config.discover import ExplorerConfig
+from lash_cli.config.env import EnvConfig
+from lash_cli.core.errors import ConfigError
+from lash_cli.core.networks import Encoder, QNetwork
+from lash_cli.core.spaces import ObsSpec
+from lash_cli.envs import enumerate_states, make_env
+from lash_cli.skills.dag import Level, Skill, SkillDAG
+from lash_cli.skills.execute import Walker
+from lash_cli.skills.explore import (
     FrontierExplorer,
     GreedyExplorer,
     NoveltyExplorer,
     RandomExplorer,
     coverage,
     explore,
-    make_explorer,
 )
-from lash_cli.laplacian.encoder import Encoder
-from lash_cli.skills.dag import Level, Skill, SkillDAG
-from lash_cli.skills.execute import Walker
-from lash_cli.skills.learner import EigenPurpose, choose_eigenvectors
+from lash_cli.skills.model import OutcomeModel
+from lash_cli.skills.purpose import EigenPurpose, choose_eigenvectors
 from lash_cli.skills.storage import DAGError, load_dag, save_dag
 
-CFG = EnvConfig(name="fourrooms", max_steps=100)
+V2 = ObsSpec.vector(2)
+
+CFG = EnvConfig.of("fourrooms", max_steps=100)
 
 
 def small_dag(levels: int = 2, option_length: int = 3, seed: int = 0) -> SkillDAG:
@@ -37,11 +39,10 @@ def small_dag(levels: int = 2, option_length: int = 3, seed: int = 0) -> SkillDA
     dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, 2)
     for level in range(1, levels + 1):
         n = dag.n_nodes
-        net = QNetwork(2, n, 2, [16])
-        enc = Encoder(2, 4, [16])
+        net = QNetwork(V2, n, 2, [16])
+        enc = Encoder(V2, 4, [16])
         skills = [Skill(n + h, level, 2, 1 - 2 * h, n, option_length, 0, h, 0.1) for h in range(2)]
-        arch = {"obs_dim": 2, "d": 4, "hidden": [16]}
-        dag.add_level(Level(level, enc, arch, [net], [s.node for s in skills]), skills)
+        dag.add_level(Level(level, enc, [net], [s.node for s in skills]), skills)
     return dag
 
 
@@ -86,7 +87,7 @@ def test_option_return_is_discounted_per_primitive_step_and_stops_at_the_goal():
 
 
 def test_eigen_purpose_telescopes():
-    enc = Encoder(2, 4, [8])
+    enc = Encoder(V2, 4, [8])
     purpose = EigenPurpose(enc, [2, 3], [1, -1], [0.5, 2.0])
     a, b, c = (np.random.default_rng(i).uniform(-0.5, 0.5, 2).astype(np.float32) for i in range(3))
     np.testing.assert_allclose(purpose(a, b) + purpose(b, c), purpose(a, c), atol=1e-6)
@@ -116,60 +117,70 @@ def test_greedy_explorer_takes_the_highest_valued_skill():
     assert pick == dag.skills[int(values.argmax())].node
     picks = {RandomExplorer().select(obs, dag, np.random.default_rng(i)) for i in range(200)}
     assert picks == set(range(dag.n_nodes))
-    with pytest.raises(ConfigError, match="explorer.name"):
-        make_explorer({"name": "nope"}, 2)
+    with pytest.raises(ConfigError, match="explorer.name='nope' is unknown"):
+        ExplorerConfig.parse({"name": "nope"})
+    with pytest.raises(ConfigError, match="explorer.epsilon is missing"):
+        ExplorerConfig.parse({"name": "greedy"})
 
 
 def test_novelty_explorer_tries_new_nodes_then_heads_for_the_least_visited_outcome():
     dag = small_dag(levels=1)
     last = dag.n_nodes - 1
-    nov = NoveltyExplorer(2)
+    model = OutcomeModel(2)
+    nov = NoveltyExplorer(model)
     s, a, b = (np.array(v, np.float32) for v in ([0, 0], [1, 0], [2, 0]))
     assert nov.select(s, dag, np.random.default_rng(0)) in range(dag.n_nodes)  # unseen state
     for node in range(last):
-        nov.observe(s, node, b if node == 1 else a, 1, 0.0, False)
+        model.add(s, node, b if node == 1 else a, 1)
     assert {nov.select(s, dag, np.random.default_rng(i)) for i in range(50)} == {last}
-    nov.observe(s, last, a, 1, 0.0, False)
+    model.add(s, last, a, 1)
     # every node was run from s; b was reached once, a more often: go to b
     assert {nov.select(s, dag, np.random.default_rng(i)) for i in range(50)} == {1}
-    copy = NoveltyExplorer(2)
-    copy.load_state(nov.state())
-    assert copy.model.outcomes == nov.model.outcomes
-    assert copy.visits.tolist() == nov.visits[: nov.model.n_states].tolist()
+    copy = OutcomeModel(2)
+    copy.load_state_dict(model.state_dict())
+    for x, y in zip(copy.tables(dag.n_nodes), model.tables(dag.n_nodes), strict=True):
+        np.testing.assert_array_equal(x, y)
+    np.testing.assert_array_equal(copy.visits(), model.visits())
+    assert {NoveltyExplorer(copy).select(s, dag, np.random.default_rng(i)) for i in range(9)} == {1}
 
 
 def test_frontier_explorer_plans_its_way_to_the_nearest_untried_node():
     dag = small_dag(levels=1)
     n = dag.n_nodes
     a, b, c = (np.array(v, np.float32) for v in ([0, 0], [1, 0], [2, 0]))
-    fr = FrontierExplorer(2)
+    model = OutcomeModel(2)
+    fr = FrontierExplorer(model)
     for node in range(n):  # from a only node 0 leads on (to b); from b only node 1 (to c)
-        fr.observe(a, node, b if node == 0 else a, 1, 0.0, False)
-        fr.observe(b, node, c if node == 1 else b, 1, 0.0, False)
-    fr.observe(c, 0, c, 1, 0.0, False)  # c still has untried nodes 1..n-1
+        model.add(a, node, b if node == 0 else a, 1)
+        model.add(b, node, c if node == 1 else b, 1)
+    model.add(c, 0, c, 1)  # c still has untried nodes 1..n-1
     picks = {
         (fr.select(a, dag, np.random.default_rng(i)), fr.select(b, dag, np.random.default_rng(i)))
         for i in range(20)
     }
     assert picks == {(0, 1)}
     assert {fr.select(c, dag, np.random.default_rng(i)) for i in range(50)} == set(range(1, n))
-    copy = FrontierExplorer(2)
-    copy.load_state(fr.state())
-    assert copy.select(a, dag, np.random.default_rng(0)) == 0
-    assert copy.select(b, dag, np.random.default_rng(0)) == 1
+    copy = OutcomeModel(2)
+    copy.load_state_dict(model.state_dict())
+    assert FrontierExplorer(copy).select(a, dag, np.random.default_rng(0)) == 0
+    assert FrontierExplorer(copy).select(b, dag, np.random.default_rng(0)) == 1
+    model.add(c, 1, a, 1)  # what the model learns, the explorer knows: node 1 is tried now
+    assert {fr.select(c, dag, np.random.default_rng(i)) for i in range(50)} == set(range(2, n))
 
 
 def test_novelty_and_frontier_explorers_cover_more_of_doorkey_than_the_random_walk():
-    cfg = EnvConfig(name="doorkey", size=16, max_steps=100, task="open_door")
+    cfg = EnvConfig.of("doorkey", size=16, max_steps=100, task="open_door")
     for seed in (0, 1):
         covered = {}
-        for explorer in (RandomExplorer(), NoveltyExplorer(8), FrontierExplorer(8)):
+        for kind in (RandomExplorer, NoveltyExplorer, FrontierExplorer):
+            model = OutcomeModel(8)
+            explorer = RandomExplorer() if kind is RandomExplorer else kind(model)
             env = make_env(cfg, reward_free=True, seed=seed)
             dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, 8)
-            walker = Walker(env, dag, max_node_steps=50)
+            walker = Walker(env, dag, max_node_steps=50, on_decision=model.record)
             explore(walker, explorer, 10_000, np.random.default_rng(seed))
             c = coverage(walker)
-            covered[type(explorer).__name__] = (c["states_covered"], c["episodes_has_key"])
+            covered[kind.__name__] = (c["states_covered"], c["episodes_has_key"])
         # measured (states, key episodes), seed 0: random 838, 18; novelty 1033, 29; frontier
         # 1488, 61. Seed 1: 843, 21; 996, 30; 1488, 62.
         rand, nov, front = covered.values()
@@ -293,14 +304,14 @@ def test_optimal_gain_matches_brute_force_over_primitive_sequences():
     import itertools
 
     from lash_cli.skills.execute import Walker as W
-    from lash_cli.skills.stats import NodeOutcomes, optimal_gain, skill_stats
+    from lash_cli.skills.stats import GroundTruth, optimal_gain, skill_stats
 
     dag = small_dag(levels=1, option_length=3)
     env = make_env(CFG, reward_free=True)
     graph = enumerate_states(CFG)
     skill = dag.skills[0]
     f = dag.eigenvectors(1, graph.obs)[:, skill.eigenvector - 1] * skill.sign / skill.reward_scale
-    outcomes = NodeOutcomes(W(env, dag, max_node_steps=50))
+    outcomes = GroundTruth(W(env, dag, max_node_steps=50))
     for start in graph.states[::37]:
         i0 = graph.index[start]
         brute = -np.inf

@@ -4,16 +4,16 @@ import numpy as np
 import pytest
 import torch
 
-from lash_cli.agents.dqn import DQNConfig
-from lash_cli.agents.task import DQNAgent, TrainConfig
+from lash_cli.agents.task import DQNAgent
 from lash_cli.buffers import PrioritizedReplayBuffer, SumTree
-from lash_cli.envs.config import EnvConfig
-from lash_cli.envs.minigrid_env import make_env
-from lash_cli.errors import ConfigError
+from lash_cli.config.agent import DQNConfig, TrainConfig
+from lash_cli.config.env import EnvConfig
+from lash_cli.core.errors import ConfigError
+from lash_cli.envs import make_env
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.storage import DAGError, read_manifest, save_dag
 from lash_cli.tasks import action_set, check_dag_fits, resolve_dag
-from test_skills import CFG, small_dag
+from test_skills import CFG, V2, small_dag
 
 
 def always_right(dag):
@@ -40,22 +40,25 @@ def test_nested_option_is_one_smdp_decision_with_per_step_discount():
     gamma = 0.5
     walker = Walker(env, dag, max_node_steps=100, gamma=gamma)
     walker.teleport((8, 12))
-    agent_cfg = DQNConfig(hidden=(8,), gamma=gamma, learning_starts=10**6, replay="uniform")
+    agent_cfg = DQNConfig.of(
+        "dqn", hidden=[8], gamma=gamma, learning_starts=10**6, replay="uniform"
+    )
     actions = action_set(dag, "augmented", None)
-    agent = DQNAgent(2, len(actions), agent_cfg, TrainConfig(), 100, 0, np.random.default_rng(0))
+    train = TrainConfig.of("default")
+    agent = DQNAgent(V2, len(actions), agent_cfg, train, 100, 0, np.random.default_rng(0))
     node = dag.skills[2].node  # first level-2 skill
     obs = walker.obs
     out = walker.run(node)
     assert (out.steps, out.terminated) == (5, True)
     assert out.reward == pytest.approx(gamma**4)
     agent.observe(obs, actions.index(node), out, walker.env_steps)
-    r = agent.replay
+    r = agent.learner.replay
     assert (r.steps[0], r.done[0], r.action[0]) == (5, 1.0, actions.index(node))
     assert r.reward[0, 0] == pytest.approx(gamma**4)
 
 
 def test_time_limit_is_not_a_terminal():
-    env = make_env(EnvConfig(name="fourrooms", max_steps=2), reward_free=False)
+    env = make_env(EnvConfig.of("fourrooms", max_steps=2), reward_free=False)
     dag = small_dag(levels=1, option_length=5)
     always_right(dag)
     walker = Walker(env, dag, max_node_steps=100, gamma=0.9)
@@ -114,9 +117,9 @@ def test_prioritized_replay_changes_what_is_learned_from():
 
 def test_train_config_rejects_bad_values():
     with pytest.raises(ConfigError, match="train.eval_epsilon"):
-        TrainConfig.from_mapping({"eval_epsilon": 1.5})
+        TrainConfig.of("default", eval_epsilon=1.5)
     with pytest.raises(ConfigError, match="agent.replay"):
-        DQNConfig.from_mapping({"replay": "sorted"})
+        DQNConfig.of("dqn", replay="sorted")
 
 
 def test_dag_fit_names_the_differing_field(tmp_path):
@@ -124,7 +127,7 @@ def test_dag_fit_names_the_differing_field(tmp_path):
     folder = save_dag(dag, tmp_path / "dag")
     manifest = read_manifest(folder)
     check_dag_fits(manifest, make_env(CFG, reward_free=False), folder)  # same env: fine
-    other = make_env(EnvConfig(name="doorkey", size=6), reward_free=False)
+    other = make_env(EnvConfig.of("doorkey", size=6), reward_free=False)
     with pytest.raises(DAGError, match="env name is 'fourrooms' in the DAG, 'doorkey' here"):
         check_dag_fits(manifest, other, folder)
 
@@ -138,7 +141,7 @@ def test_dag_latest_picks_the_newest_matching_run(tmp_path):
     os.utime(old / "manifest.json", (1, 1))
     assert resolve_dag("latest", CFG, root) == new
     with pytest.raises(ConfigError, match="no discover run for env doorkey"):
-        resolve_dag("latest", EnvConfig(name="doorkey", size=8), root)
+        resolve_dag("latest", EnvConfig.of("doorkey", size=8), root)
     assert resolve_dag(str(new.parent), CFG, root) == new  # a run folder holding dag/
     with pytest.raises(DAGError, match="does not exist"):
         resolve_dag(str(tmp_path / "nowhere"), CFG, root)

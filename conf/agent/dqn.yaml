@@ -1,4 +1,5 @@
-# The shared DQN core (skills, solve, baselines): double DQN with a hard-copied target network.
+# The one off-policy learner (DQN skills, solve, every baseline): double DQN with a hard-copied
+# target network, replay, ε and β schedules.
 hidden: [256, 256]     # MLP widths
 lr: 0.0005             # Adam learning rate
 gamma: 0.99            # discount per primitive step (SMDP: gamma^k per decision)
@@ -11,4 +12,5 @@ double: true
 max_grad_norm: 10.0
 replay: prioritized    # prioritized (as the paper) | uniform
 per_alpha: 0.6         # prioritized replay: P(i) ∝ (|δ|+ε)^α
-per_beta: 0.4          # importance-weight exponent, annealed to 1 over a task run
+per_beta: 0.4          # importance-weight exponent, annealed to 1 over the learner's run (a task's budget, a level's skills.steps)
+log_every: 100         # gradient steps between loss scalars in TensorBoard

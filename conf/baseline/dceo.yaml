@@ -1,19 +1,17 @@
 # Deep Covering Eigenoptions (Klissarov & Machado 2023): online Laplacian + one option per
 # non-constant eigenvector (laplacian.d - 1 options), used for exploration; uses the task reward.
+defaults:
+  - /laplacian@laplacian: allo   # the discovery learner, trained online; changes below
+  - _self_
+
 name: dceo
 option_prob: 0.9          # P(start an option | ε-exploration fires), else a random primitive
 termination: 0.1          # per-step option termination probability (mean duration 10)
 option_gamma: 0.99        # discount of the option learners
 option_epsilon: 0.01      # ε of an executing option (DCEO's)
-laplacian_every: 2        # DQN updates per Laplacian gradient step
+laplacian_every: 2        # learner updates per Laplacian gradient step
 trajectory_capacity: 200000
-laplacian:                # the discovery learner (conf/laplacian/allo.yaml), trained online
-  objective: allo
+laplacian:
   d: 11                   # 10 options, as DCEO's MiniGrid runs
   hidden: [256, 256]
-  lr: 0.001
   batch_size: 128
-  offset_lambda: 0.9
-  barrier: 1.0
-  dual_lr: 0.0001
-  dual_clip: 100.0

@@ -5,4 +5,3 @@ exploration_fraction: 0.5  # ... over this share of the budget (CleanRL's defaul
 eval_episodes: 20          # episodes of the final policy after training
 eval_epsilon: 0.05         # ε of that evaluation (CleanRL's evaluate)
 max_node_steps: 1000       # cap on the primitive steps of one node (skill) execution
-log_every: 100             # gradient steps between loss scalars in TensorBoard

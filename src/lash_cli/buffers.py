@@ -4,7 +4,6 @@ past its capacity."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -85,17 +84,18 @@ class ReplayBuffer:
 
     FIELDS = ("obs", "next_obs", "action", "reward", "done", "steps")
 
-    def arrays(self, prefix: str) -> dict[str, np.ndarray]:
+    def state_dict(self) -> dict[str, Any]:
         """The filled part and the ring position, for a checkpoint."""
         n = self._size
-        out = {f"{prefix}.{k}": getattr(self, k)[:n] for k in self.FIELDS}
-        out[f"{prefix}.position"] = np.array([self._next, self._size])
-        return out
+        return {
+            **{k: getattr(self, k)[:n] for k in self.FIELDS},
+            "position": [self._next, self._size],
+        }
 
-    def load_arrays(self, prefix: str, arrays: dict[str, np.ndarray]) -> None:
-        self._next, self._size = (int(v) for v in arrays[f"{prefix}.position"])
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self._next, self._size = (int(v) for v in state["position"])
         for k in self.FIELDS:
-            getattr(self, k)[: self._size] = arrays[f"{prefix}.{k}"]
+            getattr(self, k)[: self._size] = state[k]
 
 
 class SumTree:
@@ -114,7 +114,7 @@ class SumTree:
         return self.tree[self.leaves + np.asarray(slots)]
 
     def set(self, slots: np.ndarray, values: np.ndarray) -> None:
-        if len(slots) == 1:  # one new decision per env step: plain Python is 20x faster here
+        if len(slots) == 1:  # one new decision per env step: plain Python beats numpy here
             node = self.leaves + int(slots[0])
             tree = self.tree
             tree[node] = values[0]
@@ -190,16 +190,17 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         batch.weights = (weights / weights.max()).astype(np.float32)
         return batch
 
-    def arrays(self, prefix: str) -> dict[str, np.ndarray]:
-        out = super().arrays(prefix)
-        out[f"{prefix}.tree"] = self.tree.tree
-        out[f"{prefix}.per"] = np.array([self.max_priority, self.beta])
-        return out
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            **super().state_dict(),
+            "tree": self.tree.tree,
+            "per": [self.max_priority, self.beta],
+        }
 
-    def load_arrays(self, prefix: str, arrays: dict[str, np.ndarray]) -> None:
-        super().load_arrays(prefix, arrays)
-        self.tree.tree[:] = arrays[f"{prefix}.tree"]
-        self.max_priority, self.beta = (float(v) for v in arrays[f"{prefix}.per"])
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        super().load_state_dict(state)
+        self.tree.tree[:] = state["tree"]
+        self.max_priority, self.beta = (float(v) for v in state["per"])
 
     def update_priorities(self, indices: np.ndarray | None, td_errors: np.ndarray) -> None:
         if indices is None:
@@ -207,20 +208,6 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         priority = (np.abs(td_errors) + self.eps) ** self.alpha
         self.tree.set(indices, priority)
         self.max_priority = max(self.max_priority, float(priority.max()))
-
-
-REPLAYS = ("prioritized", "uniform")
-
-
-def make_replay(
-    kind: str, capacity: int, obs_dim: int, n_heads: int, per: Mapping[str, Any] | None = None
-) -> ReplayBuffer:
-    """The replay buffer named by ``agent.replay``."""
-    if kind == "uniform":
-        return ReplayBuffer(capacity, obs_dim, n_heads)
-    if kind == "prioritized":
-        return PrioritizedReplayBuffer(capacity, obs_dim, n_heads, **dict(per or {}))
-    raise ValueError(f"replay {kind!r} is unknown: allowed {', '.join(REPLAYS)}")
 
 
 class TrajectoryBuffer:
@@ -255,20 +242,16 @@ class TrajectoryBuffer:
         self.episode_end[slots] = start + len(obs) - 1
         self._total = start + len(obs)
 
-    def arrays(self) -> dict[str, np.ndarray]:
+    def state_dict(self) -> dict[str, Any]:
         """The stored states, for a checkpoint (only the filled part)."""
         n = len(self)
-        return {
-            "obs": self.obs[:n],
-            "episode_end": self.episode_end[:n],
-            "total": np.array([self._total]),
-        }
+        return {"obs": self.obs[:n], "episode_end": self.episode_end[:n], "total": self._total}
 
-    def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
-        n = len(arrays["obs"])
-        self.obs[:n] = arrays["obs"]
-        self.episode_end[:n] = arrays["episode_end"]
-        self._total = int(arrays["total"][0])
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        n = len(state["obs"])
+        self.obs[:n] = state["obs"]
+        self.episode_end[:n] = state["episode_end"]
+        self._total = int(state["total"])
 
     def sample_states(self, batch_size: int, rng: np.random.Generator) -> np.ndarray:
         return self.obs[rng.integers(0, len(self), size=batch_size)]

@@ -1,48 +1,337 @@
 """Alg. 3 of LaSH: reward-free discovery of a skill hierarchy, level by level.
 
-Per level: explore ``explore_steps`` primitive steps with the current DAG, learn a Laplacian
-representation from all states gathered so far, turn eigenvectors (both signs) into skills
-over the current DAG (planned on the seen transitions, or learned by DQN), append them, and
-write the DAG folder, the level's eigenvectors and the metrics. The run folder is complete and
-loadable after every level."""
+Per level: explore ``explore_steps`` primitive steps with the current DAG, fit a Laplacian
+representation to all states gathered so far, choose eigenvectors (both signs) as the
+level's eigen-purposes, learn those skills over the current DAG, and record the level: the DAG
+folder, its eigenvectors, metrics and a checkpoint. The run folder is complete and loadable
+after every level. :func:`discover` reads as the algorithm; :class:`Discovery` holds the run's
+state and does each step."""
 
 from __future__ import annotations
 
 import csv
 import io
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import torch
 
+from lash_cli.agents.learner import LinearSchedule
 from lash_cli.buffers import TrajectoryBuffer
-from lash_cli.envs.graph import StateGraph, enumerate_states
-from lash_cli.envs.minigrid_env import make_env
-from lash_cli.errors import RunError
-from lash_cli.explore import Explorer, coverage, explore, make_explorer
+from lash_cli.config.discover import DiscoverConfig
+from lash_cli.core.networks import Encoder
+from lash_cli.core.state import RandomState, Stateful
+from lash_cli.envs import StateGraph, enumerate_states, make_env
 from lash_cli.laplacian.exact import quality
 from lash_cli.laplacian.trainer import train_laplacian
-from lash_cli.runs import (
-    CHECKPOINT,
-    Run,
-    atomic_write_text,
-    open_checkpoint,
-    resumable,
-    write_checkpoint,
-)
-from lash_cli.schema import DiscoverConfig
+from lash_cli.runs import Run, RunLoop, atomic_write_text
 from lash_cli.skills.dag import Level, Skill, SkillDAG
 from lash_cli.skills.execute import Walker
-from lash_cli.skills.learner import (
-    EigenPurpose,
-    choose_eigenvectors,
-    learn_skills,
-    one_step_scales,
-)
-from lash_cli.skills.planner import EmpiricalModel
+from lash_cli.skills.explore import coverage, explore, make_explorer
+from lash_cli.skills.learner import DQNSkills, LevelSkills, SkillLearner, learn_skills
+from lash_cli.skills.model import OutcomeModel
+from lash_cli.skills.planner import PlannedSkills
+from lash_cli.skills.purpose import EigenPurpose, choose_eigenvectors, one_step_scales
 from lash_cli.skills.stats import skill_stats
 from lash_cli.skills.storage import load_dag, save_dag
+
+
+def discover(cfg: DiscoverConfig, run: Run, config: dict[str, Any]) -> SkillDAG:
+    """Alg. 3, with a checkpoint after every level (``resume=true`` continues after it)."""
+    d = Discovery(cfg, run)
+    loop = RunLoop(run, config, d.metrics)
+    start = d.resume(loop) if cfg.resume else 1
+    loop.write(status="running")  # a run killed in level 1 still says what it was
+    with loop.guard():
+        for level in range(start, cfg.levels + 1):
+            clock = [time.time()]
+            loop.stage = f"level {level} explore"
+            explored = d.explore(level)
+            clock.append(time.time())
+            loop.stage = f"level {level} laplacian"
+            encoder, laplacian = d.fit_laplacian(level)
+            clock.append(time.time())
+            purposes = d.choose_purposes(encoder)
+            loop.stage = f"level {level} skills"
+            learned = d.learn_skills(level, purposes.purpose)
+            clock.append(time.time())
+            loop.stage = f"level {level} skill stats"
+            skills = d.add_level(level, encoder, purposes, learned, laplacian)
+            d.record(level, loop, explored, laplacian, purposes, skills, clock)
+    loop.write(status="complete", pretrain_env_steps=d.walker.env_steps)
+    return d.dag
+
+
+@dataclass
+class Purposes:
+    """A level's eigen-purposes: which eigenvectors, their signs and one-step scales."""
+
+    purpose: EigenPurpose
+    eigenvectors: list[int]
+    signs: list[int]
+    scales: np.ndarray
+    skipped: list[int]  # correlated with an eigenvector the DAG already uses
+
+
+class Discovery:
+    """One discover run's state across levels: the env and its exact graph, the DAG, the
+    states seen (for the Laplacian), the outcome model (for the planner and explorer) and the
+    walker that runs nodes."""
+
+    def __init__(self, cfg: DiscoverConfig, run: Run) -> None:
+        self.cfg, self.run = cfg, run
+        torch.manual_seed(cfg.seed)
+        self.rng = np.random.default_rng(cfg.seed)
+        env = make_env(cfg.env, reward_free=True, seed=cfg.seed)
+        self.graph = enumerate_states(cfg.env)
+        self.laplacian_matrix = self.graph.laplacian()
+        self.model = OutcomeModel(env.obs_dim)  # every decision of every phase lands here
+        self.explorer = make_explorer(cfg.explorer, self.model)
+        self.dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_dim)
+        self.trajectories = TrajectoryBuffer(cfg.trajectory_capacity, env.obs_dim)
+        self.walker = Walker(
+            env,
+            self.dag,
+            max_node_steps=cfg.max_node_steps,
+            trajectories=self.trajectories,
+            on_decision=self.model.record,
+        )
+        self.metrics: dict[str, Any] = {
+            "schema_version": 1,
+            "command": "discover",
+            "method": "lash",
+            "status": "running",
+            "env": env.spec_dict(),
+            "n_states": self.graph.n_states,
+            "seed": cfg.seed,
+            "levels": [],
+        }
+
+    def parts(self) -> dict[str, Stateful]:
+        return {
+            "trajectories": self.trajectories,
+            "model": self.model,
+            "walker": self.walker,
+            "random": RandomState(self.rng),
+        }
+
+    def resume(self, loop: RunLoop) -> int:
+        """Continue after the checkpoint's level (a level saved after it is redone); returns
+        the level to start at."""
+        state = loop.resume(self.parts())
+        if state is None:
+            loop.run.console.print(
+                f"resume=true: no checkpoint in {loop.run.root}, starting at level 1",
+                soft_wrap=True,
+            )
+            return 1
+        self.metrics = loop.metrics
+        level = int(state["level"])
+        self.dag = self.walker.dag = load_dag(loop.run.root / "dag").up_to(level)
+        loop.run.console.print(
+            f"resumed {loop.run.root} after level {level} of {self.cfg.levels}", soft_wrap=True
+        )
+        return level + 1
+
+    def explore(self, level: int) -> dict[str, int]:
+        """Alg. 3: gather ``explore_steps`` of experience with the current DAG; returns what it
+        covered."""
+        walker = self.walker
+        walker.visits.clear()
+        first_episode = len(walker.episode_maxima)
+        self.model.level = level
+        title = f"level {level}/{self.cfg.levels} explore"
+        with self.run.phase(title, self.cfg.explore_steps) as advance:
+            explore(walker, self.explorer, self.cfg.explore_steps, self.rng, advance)
+        return coverage(walker, since_episode=first_episode)
+
+    def fit_laplacian(self, level: int) -> tuple[Encoder, dict[str, dict[str, float]]]:
+        """Alg. 3: the Laplacian representation of every state gathered so far, scored
+        against the exact eigenvectors of the enumerated graph."""
+        lcfg = self.cfg.laplacian
+
+        def log(tag: str, value: float, step: int) -> None:
+            self.run.log(tag, value, (level - 1) * lcfg.steps + step)  # one axis for all levels
+
+        with self.run.phase(f"level {level}/{self.cfg.levels} laplacian", lcfg.steps) as advance:
+            encoder, stats = train_laplacian(
+                lcfg,
+                self.trajectories,
+                seed=self.cfg.seed * 1000 + level,
+                log=log,
+                progress=advance,
+            )
+        scores = quality(encoder, self.graph.obs, self.laplacian_matrix)
+        for tag, value in scores.items():
+            self.run.log(f"laplacian/{tag}", value, level)
+        self.run.log("laplacian/overlap", scores.get("overlap_4", np.nan), level)
+        return encoder, {"training": stats, "quality": scores}
+
+    def choose_purposes(self, encoder: Encoder) -> Purposes:
+        """Alg. 3: eigenvectors 2, 3, ... with both signs, skipping those too correlated with
+        one a DAG skill already follows, each scaled so a good primitive step earns ~1."""
+        cfg = self.cfg
+        sample = self.trajectories.sample_states(4096, self.rng)
+        with torch.no_grad():
+            f_sample = encoder(torch.as_tensor(sample)).numpy()
+        used = sorted({(s.level, s.eigenvector) for s in self.dag.skills})
+        f_old = [self.dag.eigenvectors(lv, sample)[:, e - 1] for lv, e in used]
+        eigs, signs, skipped = choose_eigenvectors(
+            cfg.skills_per_level, f_sample, f_old, cfg.max_correlation
+        )
+        scales = one_step_scales(encoder, self.trajectories, self.rng)[np.asarray(eigs) - 1]
+        purpose = EigenPurpose(encoder, eigs, signs, scales.tolist())
+        return Purposes(purpose, eigs, signs, scales, skipped)
+
+    def learn_skills(self, level: int, purpose: EigenPurpose) -> LevelSkills:
+        """Alg. 3: the level's skills over the current DAG, by the configured learner."""
+        cfg, s = self.cfg, self.cfg.skills
+        seed = cfg.seed * 1000 + level
+        epsilon = LinearSchedule(s.epsilon_start, s.epsilon_end, s.epsilon_fraction * s.steps)
+        learner: SkillLearner
+        if s.learner == "planned":
+            learner = PlannedSkills(
+                self.walker,
+                self.model,
+                purpose,
+                cfg.skills_per_level,
+                s.network,
+                cfg.agent,
+                s.steps,
+                s.replans,
+                s.fit_steps,
+                level if s.memory == "level" else None,
+                seed,
+                self.rng,
+                self.run.log,
+            )
+        else:
+            learner = DQNSkills(
+                self.walker,
+                purpose,
+                cfg.skills_per_level,
+                s.network,
+                cfg.agent,
+                epsilon,
+                s.steps,
+                seed,
+                self.rng,
+                self.run.log,
+            )
+        with self.run.phase(f"level {level}/{cfg.levels} skills", s.steps) as advance:
+            return learn_skills(
+                learner,
+                self.walker,
+                self.explorer,
+                cfg.skills_per_level,
+                cfg.option_length,
+                epsilon,
+                s.steps,
+                s.explore_mix,
+                self.rng,
+                advance,
+            )
+
+    def add_level(
+        self,
+        level: int,
+        encoder: Encoder,
+        chosen: Purposes,
+        learned: LevelSkills,
+        laplacian: dict[str, dict[str, float]],
+    ) -> list[Skill]:
+        """Append the level's skills to the DAG, each with its stats against exact ground
+        truth from sampled visited states."""
+        cfg, n_nodes = self.cfg, self.dag.n_nodes
+        multihead = len(learned.networks) == 1
+        skills = [
+            Skill(
+                node=n_nodes + i,
+                level=level,
+                eigenvector=chosen.eigenvectors[i],
+                sign=chosen.signs[i],
+                n_actions=n_nodes,
+                option_length=cfg.option_length,
+                network=0 if multihead else i,
+                head=i if multihead else 0,
+                reward_scale=float(chosen.scales[i]),
+            )
+            for i in range(cfg.skills_per_level)
+        ]
+        for net in learned.networks:
+            net.eval()
+        self.dag.add_level(
+            Level(
+                level=level,
+                encoder=encoder,
+                networks=learned.networks,
+                skills=[s.node for s in skills],
+                laplacian={"objective": cfg.laplacian.objective, "quality": laplacian["quality"]},
+                plans=learned.plans,
+            ),
+            skills,
+        )
+        starts = list(self.walker.visits)
+        picks = self.rng.choice(len(starts), size=min(cfg.eval_starts, len(starts)), replace=False)
+        stats = skill_stats(
+            make_env(cfg.env, reward_free=True, seed=cfg.seed + 1),
+            self.dag,
+            [starts[i] for i in picks],
+            cfg.max_node_steps,
+            self.rng,
+            skills=skills,
+        )
+        for s in skills:
+            s.stats = stats[s.node]
+            self.run.log(
+                f"skills/{self.dag.node_name(s.node)}/mean_gain", s.stats["mean_gain"], level
+            )
+        return skills
+
+    def record(
+        self,
+        level: int,
+        loop: RunLoop,
+        explored: dict[str, int],
+        laplacian: dict[str, dict[str, float]],
+        chosen: Purposes,
+        skills: list[Skill],
+        clock: list[float],
+    ) -> None:
+        """Write the level: eigenvectors, the DAG, metrics and a checkpoint to resume from."""
+        run, walker, encoder = self.run, self.walker, self.dag.levels[-1].encoder
+        atomic_write_text(
+            run.path(f"level_{level}", "eigenvectors.csv"),
+            eigenvectors_csv(self.graph, encoder.embed(self.graph.obs)),
+        )
+        self.dag.env_steps = walker.env_steps
+        save_dag(self.dag, run.path("dag"), dict(loop.config))
+        t0, t_explore, t_laplacian, t_skills = clock
+        now = time.time()
+        loop.metrics["levels"].append(
+            {
+                "level": level,
+                "exploration": explored,
+                "laplacian": {**laplacian["training"], **laplacian["quality"]},
+                "eigenvectors": chosen.eigenvectors,
+                "signs": chosen.signs,
+                "skipped_correlated": chosen.skipped,
+                "skills": [
+                    {"node": s.node, "name": self.dag.node_name(s.node), **s.stats} for s in skills
+                ],
+                "seconds": {
+                    "explore": t_explore - t0,
+                    "laplacian": t_laplacian - t_explore,
+                    "skills": t_skills - t_laplacian,
+                    "total": now - t0,
+                },
+            }
+        )
+        loop.write(env_steps=walker.env_steps, wall_seconds=now - run.started)
+        run.log("charts/SPS", walker.env_steps / max(1e-9, now - run.started), walker.env_steps)
+        loop.checkpoint(self.parts(), level=level)
 
 
 def eigenvectors_csv(graph: StateGraph, f: np.ndarray) -> str:
@@ -53,240 +342,3 @@ def eigenvectors_csv(graph: StateGraph, f: np.ndarray) -> str:
     for row, values in zip(graph.table(), f, strict=True):
         w.writerow([*row.tolist(), *(f"{v:.6g}" for v in values)])
     return buf.getvalue()
-
-
-def _resume(
-    cfg: DiscoverConfig,
-    run: Run,
-    config: dict[str, Any],
-    dag: SkillDAG,
-    trajectories: TrajectoryBuffer,
-    walker: Walker,
-    explorer: Explorer,
-    rng: np.random.Generator,
-    metrics: dict[str, Any],
-) -> tuple[int, dict[str, Any], EmpiricalModel | None]:
-    """Restore the last completed level from ``run/checkpoint.safetensors``; returns the level
-    to start at, the metrics so far and the planner's run-wide model (None if it has none).
-    Without a checkpoint the run starts at level 1."""
-    found = open_checkpoint(run.root, config)
-    if found is None:
-        run.console.print(
-            f"resume=true: no checkpoint in {run.root}, starting at level 1", soft_wrap=True
-        )
-        return 1, metrics, None
-    arrays, meta = found
-    level = int(meta["level"])
-    walker.dag = load_dag(run.root / "dag").up_to(level)  # a level saved after it is redone
-    trajectories.load_arrays(arrays)
-    explorer.load_state(arrays)
-    torch.set_rng_state(torch.from_numpy(arrays["torch_rng"]))
-    rng.bit_generator.state = meta["rng"]
-    walker.restore(meta["walker"])
-    model = EmpiricalModel.from_arrays("model", arrays) if "model.states" in arrays else None
-    run.console.print(f"resumed {run.root} after level {level} of {cfg.levels}", soft_wrap=True)
-    return level + 1, dict(meta["metrics"]), model
-
-
-def discover(cfg: DiscoverConfig, run: Run, config_dict: dict[str, Any]) -> SkillDAG:
-    torch.manual_seed(cfg.seed)
-    rng = np.random.default_rng(cfg.seed)
-    env = make_env(cfg.env, reward_free=True, seed=cfg.seed)
-    graph = enumerate_states(cfg.env)
-    laplacian_matrix = graph.laplacian()
-    obs_dim = int(env.observation_space.shape[0])  # type: ignore[index]
-    explorer = make_explorer(cfg.explorer, obs_dim)
-    dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, obs_dim)
-    trajectories = TrajectoryBuffer(cfg.trajectory_capacity, obs_dim)
-    walker = Walker(env, dag, max_node_steps=cfg.max_node_steps, trajectories=trajectories)
-    metrics: dict[str, Any] = {
-        "schema_version": 1,
-        "command": "discover",
-        "method": "lash",
-        "status": "running",
-        "env": env.spec_dict(),
-        "n_states": graph.n_states,
-        "seed": cfg.seed,
-        "levels": [],
-    }
-    start = 1
-    model: EmpiricalModel | None = None
-    if cfg.resume:
-        start, metrics, model = _resume(
-            cfg, run, config_dict, dag, trajectories, walker, explorer, rng, metrics
-        )
-        dag = walker.dag
-        metrics["status"] = "running"
-    run.write_metrics(metrics)  # a run killed in level 1 still says what it was
-    lcfg = cfg.laplacian
-    stage = "start"
-    try:
-        for level in range(start, cfg.levels + 1):
-            t0 = time.time()
-            n_nodes = dag.n_nodes
-            walker.visits.clear()
-            first_episode = len(walker.episode_maxima)
-            stage = f"level {level} explore"
-            # The planned learner's model holds every decision of the level, exploration's too,
-            # and with skills.memory=run those of the levels before (frozen nodes, deterministic
-            # world: an outcome seen once stays true).
-            if model is None or cfg.skills.memory == "level":
-                model = EmpiricalModel(obs_dim) if cfg.skills.learner == "planned" else None
-            walker.on_decision = model.record if model is not None else None
-            with run.phase(f"level {level}/{cfg.levels} explore", cfg.explore_steps) as advance:
-                explore(walker, explorer, cfg.explore_steps, rng, advance)
-            walker.on_decision = None
-            visits = coverage(walker, since_episode=first_episode)
-            t_explore = time.time()
-
-            def log_laplacian(tag: str, value: float, step: int, level: int = level) -> None:
-                run.log(tag, value, (level - 1) * lcfg.steps + step)  # one axis across levels
-
-            stage = f"level {level} laplacian"
-            with run.phase(f"level {level}/{cfg.levels} laplacian", lcfg.steps) as advance:
-                encoder, lap_stats = train_laplacian(
-                    lcfg,
-                    trajectories,
-                    seed=cfg.seed * 1000 + level,
-                    log=log_laplacian,
-                    progress=advance,
-                )
-            lap_quality = quality(encoder, graph.obs, laplacian_matrix)
-            for tag, value in lap_quality.items():
-                run.log(f"laplacian/{tag}", value, level)
-            run.log("laplacian/overlap", lap_quality.get("overlap_4", np.nan), level)
-            t_laplacian = time.time()
-
-            sample = trajectories.sample_states(4096, rng)
-            with torch.no_grad():
-                f_sample = encoder(torch.as_tensor(sample)).numpy()
-            used = sorted({(s.level, s.eigenvector) for s in dag.skills})
-            f_old = [dag.eigenvectors(lv, sample)[:, e - 1] for lv, e in used]
-            eigs, signs, skipped = choose_eigenvectors(
-                cfg.skills_per_level, f_sample, f_old, cfg.max_correlation
-            )
-            scales = one_step_scales(encoder, trajectories, rng)[np.asarray(eigs) - 1]
-            purpose = EigenPurpose(encoder, eigs, signs, scales.tolist())
-            stage = f"level {level} skills"
-            with run.phase(f"level {level}/{cfg.levels} skills", cfg.skills.steps) as advance:
-                agents, plans = learn_skills(
-                    walker,
-                    purpose,
-                    cfg.skills_per_level,
-                    explorer,
-                    cfg.skills,
-                    cfg.agent,
-                    rng,
-                    seed=cfg.seed * 1000 + level,
-                    log=run.log,
-                    progress=advance,
-                    model=model,
-                )
-            t_skills = time.time()
-
-            multihead = len(agents) == 1
-            skills = [
-                Skill(
-                    node=n_nodes + i,
-                    level=level,
-                    eigenvector=eigs[i],
-                    sign=signs[i],
-                    n_actions=n_nodes,
-                    option_length=cfg.skills.option_length,
-                    network=0 if multihead else i,
-                    head=i if multihead else 0,
-                    reward_scale=float(scales[i]),
-                )
-                for i in range(cfg.skills_per_level)
-            ]
-            for agent in agents:
-                agent.q.eval()
-            encoder_arch = {"obs_dim": obs_dim, "d": lcfg.d, "hidden": list(lcfg.hidden)}
-            dag.add_level(
-                Level(
-                    level=level,
-                    encoder=encoder,
-                    encoder_arch=encoder_arch,
-                    networks=[a.q for a in agents],
-                    skills=[s.node for s in skills],
-                    laplacian={"objective": lcfg.objective, "quality": lap_quality},
-                    plans=plans,
-                ),
-                skills,
-            )
-            stage = f"level {level} skill stats"
-            starts = list(walker.visits)
-            picks = rng.choice(len(starts), size=min(cfg.eval_starts, len(starts)), replace=False)
-            stats = skill_stats(
-                make_env(cfg.env, reward_free=True, seed=cfg.seed + 1),
-                dag,
-                [starts[i] for i in picks],
-                cfg.max_node_steps,
-                rng,
-                skills=skills,
-            )
-            for s in skills:
-                s.stats = stats[s.node]
-                run.log(f"skills/{dag.node_name(s.node)}/mean_gain", s.stats["mean_gain"], level)
-
-            atomic_write_text(
-                run.path(f"level_{level}", "eigenvectors.csv"),
-                eigenvectors_csv(graph, encoder(torch.as_tensor(graph.obs)).detach().numpy()),
-            )
-            dag.env_steps = walker.env_steps
-            save_dag(dag, run.path("dag"), config_dict)
-            t_end = time.time()
-            metrics["levels"].append(
-                {
-                    "level": level,
-                    "exploration": visits,
-                    "laplacian": {**lap_stats, **lap_quality},
-                    "eigenvectors": eigs,
-                    "signs": signs,
-                    "skipped_correlated": skipped,
-                    "skills": [
-                        {"node": s.node, "name": dag.node_name(s.node), **s.stats} for s in skills
-                    ],
-                    "seconds": {
-                        "explore": t_explore - t0,
-                        "laplacian": t_laplacian - t_explore,
-                        "skills": t_skills - t_laplacian,
-                        "total": t_end - t0,
-                    },
-                }
-            )
-            metrics["env_steps"] = walker.env_steps
-            metrics["wall_seconds"] = time.time() - run.started
-            run.write_metrics(metrics)
-            sps = walker.env_steps / max(1e-9, time.time() - run.started)
-            run.log("charts/SPS", sps, walker.env_steps)
-            kept = model if cfg.skills.memory == "run" else None  # the next level's model
-            write_checkpoint(
-                run.root / CHECKPOINT,
-                {
-                    **trajectories.arrays(),
-                    **explorer.state(),
-                    **(kept.arrays("model") if kept is not None else {}),
-                    "torch_rng": torch.get_rng_state().numpy(),
-                },
-                {
-                    "level": level,
-                    "config": resumable(config_dict),
-                    "rng": rng.bit_generator.state,
-                    "walker": walker.snapshot(),
-                    "metrics": metrics,
-                },
-            )
-    except RunError as e:  # the DAG of the last complete level stays on disk, valid
-        metrics["status"] = "failed"
-        metrics["error"] = f"{stage}: {e}"
-        run.write_metrics(metrics)
-        raise type(e)(metrics["error"]) from None
-    except KeyboardInterrupt:  # the DAG of the last complete level stays on disk, valid
-        metrics.update({"status": "interrupted", "error": f"interrupted in {stage}"})
-        run.write_metrics(metrics)
-        raise
-    metrics["status"] = "complete"
-    metrics["pretrain_env_steps"] = walker.env_steps
-    run.write_metrics(metrics)
-    return dag

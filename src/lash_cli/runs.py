@@ -1,8 +1,10 @@
-"""The run folder: metrics.json, TensorBoard events, CSVs and progress, all written atomically.
+"""The run folder and the one loop around every command's work: metrics.json, TensorBoard,
+progress bars, checkpoints, resume, interruption and faults.
 
-Every file a run writes goes through :func:`atomic_write_text` (write a temporary file, then
+Every file a run writes goes through :func:`atomic_write_bytes` (write a temporary file, then
 ``os.replace``), so a crash or kill leaves either the previous version or the new one, never a
-truncated file."""
+truncated file. A checkpoint is one safetensors file: the arrays of a nested state
+(:mod:`lash_cli.core.state`) as tensors and the rest as JSON in its header, never a pickle."""
 
 from __future__ import annotations
 
@@ -25,8 +27,13 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
+from lash_cli.core.errors import ConfigError, RunError
+from lash_cli.core.state import State, Stateful, flatten, unflatten
+
 METRICS = "metrics.json"
 CHECKPOINT = "checkpoint.safetensors"
+CHECKPOINT_VERSION = 2
+"""2: one nested state per part (``state_dict``); 1 (flat, per-part names) is not resumed."""
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
@@ -47,55 +54,6 @@ def atomic_write_text(path: Path, text: str) -> None:
     atomic_write_bytes(path, text.encode())
 
 
-def write_checkpoint(path: Path, arrays: Mapping[str, Any], meta: Mapping[str, Any]) -> None:
-    """One safetensors file: numpy arrays, plus JSON metadata in its header. Never a pickle;
-    written to a temporary name and renamed, so a kill leaves the previous checkpoint."""
-    import numpy as np
-    from safetensors.numpy import save
-
-    tensors = {k: np.ascontiguousarray(v) for k, v in arrays.items()}
-    blob = save(tensors, metadata={"lash": json.dumps(meta, default=_jsonable)})
-    atomic_write_bytes(path, blob)
-
-
-def read_checkpoint(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
-    from safetensors import safe_open
-
-    with safe_open(str(path), framework="np") as f:
-        arrays = {k: f.get_tensor(k) for k in f.keys()}  # noqa: SIM118 (not a dict)
-        meta = json.loads((f.metadata() or {})["lash"])
-    return arrays, meta
-
-
-def resumable(config: Mapping[str, Any]) -> dict[str, Any]:
-    """The config keys that must match for a resume (not resume itself, not progress bars)."""
-    return {k: v for k, v in config.items() if k not in ("resume", "progress")}
-
-
-def open_checkpoint(
-    root: Path, config: Mapping[str, Any]
-) -> tuple[dict[str, Any], dict[str, Any]] | None:
-    """The run folder's checkpoint for ``resume=true``, or None when it has none; refuses a
-    damaged file or one written under another config, naming the first key that differs."""
-    from lash_cli.errors import ConfigError
-
-    path = root / CHECKPOINT
-    if not path.is_file():
-        return None
-    try:
-        arrays, meta = read_checkpoint(path)
-    except Exception as e:  # safetensors raises its own error types for damaged files
-        raise ConfigError(f"resume=true: {path} is unreadable ({type(e).__name__})") from None
-    saved, now = meta["config"], resumable(config)
-    for key in sorted(set(saved) | set(now)):
-        if saved.get(key) != now.get(key):
-            raise ConfigError(
-                f"resume=true: {key} was {saved.get(key)!r} in {root}, it is "
-                f"{now.get(key)!r} now; resume with the same config"
-            )
-    return arrays, meta
-
-
 def write_json(path: Path, obj: Any) -> None:
     atomic_write_text(path, json.dumps(obj, indent=2, default=_jsonable) + "\n")
 
@@ -106,6 +64,55 @@ def _jsonable(x: Any) -> Any:
     if isinstance(x, Path):
         return str(x)
     raise TypeError(f"not JSON-serialisable: {type(x).__name__}")
+
+
+def write_checkpoint(path: Path, state: State) -> None:
+    import numpy as np
+    from safetensors.numpy import save
+
+    arrays, rest = flatten(state)
+    tensors = {k: np.ascontiguousarray(v) for k, v in arrays.items()}
+    blob = save(tensors, metadata={"lash": json.dumps(rest, default=_jsonable)})
+    atomic_write_bytes(path, blob)
+
+
+def read_checkpoint(path: Path) -> State:
+    from safetensors import safe_open
+
+    with safe_open(str(path), framework="np") as f:
+        arrays = {k: f.get_tensor(k) for k in f.keys()}  # noqa: SIM118 (not a dict)
+        rest = json.loads((f.metadata() or {})["lash"])
+    return unflatten(arrays, rest)
+
+
+def resumable(config: Mapping[str, Any]) -> dict[str, Any]:
+    """The config keys that must match for a resume (not resume itself, not progress bars)."""
+    return {k: v for k, v in config.items() if k not in ("resume", "progress")}
+
+
+def open_checkpoint(root: Path, config: Mapping[str, Any]) -> State | None:
+    """The run folder's checkpoint for ``resume=true``, or None when it has none; refuses a
+    damaged file or one written under another config, naming the first key that differs."""
+    path = root / CHECKPOINT
+    if not path.is_file():
+        return None
+    try:
+        state = read_checkpoint(path)
+    except Exception as e:  # safetensors raises its own error types for damaged files
+        raise ConfigError(f"resume=true: {path} is unreadable ({type(e).__name__})") from None
+    if state.get("version") != CHECKPOINT_VERSION:
+        raise ConfigError(
+            f"resume=true: {path} was written by another lash (checkpoint version "
+            f"{state.get('version')!r}, this one reads {CHECKPOINT_VERSION}); start a new run"
+        )
+    saved, now = state["config"], resumable(config)
+    for key in sorted(set(saved) | set(now)):
+        if saved.get(key) != now.get(key):
+            raise ConfigError(
+                f"resume=true: {key} was {saved.get(key)!r} in {root}, it is "
+                f"{now.get(key)!r} now; resume with the same config"
+            )
+    return state
 
 
 class Run:
@@ -162,12 +169,67 @@ class Run:
         self.tb.close()
 
 
-def flatten(cfg: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+class RunLoop:
+    """What discover and the task loop share around their work: metrics.json from the start,
+    a checkpoint of every stateful part, ``resume=true``, and a run stopped by a fault
+    (:class:`RunError`) or a signal (``KeyboardInterrupt``) marked as such in metrics.json,
+    with what was written before left valid.
+
+    ``stage`` names what runs now; a fault's message and metrics.json's ``error`` carry it."""
+
+    def __init__(self, run: Run, config: Mapping[str, Any], metrics: dict[str, Any]) -> None:
+        self.run, self.config, self.metrics = run, config, metrics
+        self.stage = "start"
+
+    def resume(self, parts: Mapping[str, Stateful]) -> State | None:
+        """Load every part from the run folder's checkpoint and take its metrics; returns the
+        checkpoint (for what the caller saved beside the parts), or None without one."""
+        state = open_checkpoint(self.run.root, self.config)
+        if state is None:
+            return None
+        for name, part in parts.items():
+            part.load_state_dict(state[name])
+        self.metrics = {**state["metrics"], "status": "running"}
+        return state
+
+    def checkpoint(self, parts: Mapping[str, Stateful], **extra: Any) -> None:
+        """Write every part's state, the metrics so far and ``extra`` (JSON) atomically."""
+        state: State = {name: part.state_dict() for name, part in parts.items()}
+        state.update(
+            version=CHECKPOINT_VERSION,
+            config=resumable(self.config),
+            metrics=self.metrics,
+            **extra,
+        )
+        write_checkpoint(self.run.root / CHECKPOINT, state)
+
+    def write(self, **fields: Any) -> None:
+        self.metrics.update(fields)
+        self.run.write_metrics(self.metrics)
+
+    @contextmanager
+    def guard(
+        self, progress: Callable[[], dict[str, Any]] = dict, label: str = ""
+    ) -> Iterator[None]:
+        """Mark metrics.json ``failed`` or ``interrupted`` (with ``progress()`` merged in) when
+        the body stops early, and re-raise with the stage named."""
+        try:
+            yield
+        except RunError as e:
+            self.write(**progress(), status="failed", error=f"{self.stage}: {e}")
+            raise type(e)(f"{label}{self.stage}: {e}") from None
+        except KeyboardInterrupt:
+            self.write(**progress(), status="interrupted", error=f"interrupted in {self.stage}")
+            raise
+
+
+def flatten_config(cfg: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested config keys joined by dots (for the hyperparameter table)."""
     out: dict[str, Any] = {}
     for k, v in cfg.items():
         key = f"{prefix}{k}"
         if isinstance(v, Mapping):
-            out.update(flatten(v, key + "."))
+            out.update(flatten_config(v, key + "."))
         else:
             out[key] = v
     return out

@@ -8,10 +8,9 @@ policy and writes metrics.json, figures and TensorBoard scalars (CleanRL's tag n
 from __future__ import annotations
 
 import csv
-import dataclasses
 import io
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -19,27 +18,19 @@ import numpy as np
 import torch
 
 from lash_cli.agents.dceo import DCEOAgent
+from lash_cli.agents.learner import LogFn
 from lash_cli.agents.rnd import RND
 from lash_cli.agents.task import DQNAgent, RandomAgent, TaskAgent
-from lash_cli.envs.config import EnvConfig
-from lash_cli.envs.graph import StateGraph, enumerate_states
-from lash_cli.envs.minigrid_env import LashEnv, make_env
-from lash_cli.errors import ConfigError, RunError
+from lash_cli.config.env import EnvConfig
+from lash_cli.config.task import TaskRunConfig
+from lash_cli.core.errors import ConfigError
+from lash_cli.core.state import RandomState, Stateful
+from lash_cli.envs import LashEnv, StateGraph, enumerate_states, make_env
 from lash_cli.report.figures import grid_figure, save_figure, visits_array
-from lash_cli.runs import (
-    CHECKPOINT,
-    Run,
-    atomic_write_text,
-    flatten,
-    open_checkpoint,
-    resumable,
-    write_checkpoint,
-)
-from lash_cli.schema import TaskRunConfig
+from lash_cli.runs import Run, RunLoop, atomic_write_text, flatten_config
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.storage import MANIFEST, DAGError, load_dag, read_manifest
-from lash_cli.state import rng_state, set_rng_state
 
 LAYOUT_FIELDS = ("name", "size", "layout_seed", "start", "goal", "key", "door")
 """Env-spec fields that must agree between a DAG and the env it is used on."""
@@ -62,7 +53,7 @@ def locate_dag(cfg: TaskRunConfig) -> TaskRunConfig:
     n_skills = sum(len(lv["skills"]) for lv in manifest["levels"][:levels])
     if cfg.actions == "options" and n_skills == 0:
         raise ConfigError(f"solve.actions=options needs skills, but the DAG {folder} has none")
-    return dataclasses.replace(cfg, dag=folder, dag_levels=levels)
+    return cfg.replace(dag=folder, dag_levels=levels)
 
 
 def resolve_dag(value: str, env: EnvConfig, runs_root: Path) -> Path:
@@ -139,17 +130,18 @@ def action_set(dag: SkillDAG, actions: str, levels: int | None) -> list[int]:
 
 
 def build_agent(
-    cfg: TaskRunConfig, obs_dim: int, n_actions: int, rng: np.random.Generator
+    cfg: TaskRunConfig, env: LashEnv, n_actions: int, rng: np.random.Generator, log: LogFn
 ) -> TaskAgent:
+    spec = env.obs_spec
     if cfg.method in ("random", "lash_random_walk"):
         return RandomAgent(n_actions, rng)
     if cfg.method == "dceo":
         assert cfg.dceo is not None
         return DCEOAgent(
-            obs_dim, n_actions, cfg.dceo, cfg.agent, cfg.train, cfg.budget, cfg.seed, rng
+            spec, n_actions, cfg.dceo, cfg.agent, cfg.train, cfg.budget, cfg.seed, rng, log
         )
-    bonus = RND(obs_dim, cfg.rnd, cfg.seed + 7) if cfg.rnd is not None else None
-    return DQNAgent(obs_dim, n_actions, cfg.agent, cfg.train, cfg.budget, cfg.seed, rng, bonus)
+    relabel = RND(spec, cfg.rnd, cfg.seed + 7) if cfg.rnd is not None else None
+    return DQNAgent(spec, n_actions, cfg.agent, cfg.train, cfg.budget, cfg.seed, rng, relabel, log)
 
 
 def evaluate_policy(
@@ -174,19 +166,25 @@ def evaluate_policy(
     }, walker
 
 
-def run_task(cfg: TaskRunConfig, run: Run, config: Mapping[str, Any]) -> dict[str, Any]:
-    torch.manual_seed(cfg.seed)
-    rng = np.random.default_rng(cfg.seed)
-    env = make_env(cfg.env, reward_free=False, seed=cfg.seed)
-    if cfg.dag is not None:
-        dag = load_dag(cfg.dag)
-    else:
-        dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_dim)
-    actions = action_set(dag, cfg.actions, cfg.dag_levels)
-    agent = build_agent(cfg, env.obs_dim, len(actions), rng)
-    walker = Walker(env, dag, max_node_steps=cfg.train.max_node_steps, gamma=cfg.agent.gamma)
-    pretrain = (dag.env_steps or 0) if cfg.dag is not None else 0
-    metrics: dict[str, Any] = {
+class Progress:
+    """The task loop's counters, checkpointed with the run."""
+
+    def __init__(self, checkpoint_every: int) -> None:
+        self.first_success: int | None = None
+        self.next_checkpoint = checkpoint_every
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"first_success": self.first_success, "next_checkpoint": self.next_checkpoint}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.first_success, self.next_checkpoint = state["first_success"], state["next_checkpoint"]
+
+
+def first_metrics(
+    cfg: TaskRunConfig, env: LashEnv, dag: SkillDAG, actions: list[int], pretrain: int
+) -> dict[str, Any]:
+    """What metrics.json says from the start: the run, its task and its action set."""
+    return {
         "schema_version": 1,
         "command": cfg.command,
         "method": cfg.method,
@@ -201,127 +199,106 @@ def run_task(cfg: TaskRunConfig, run: Run, config: Mapping[str, Any]) -> dict[st
         "levels": cfg.dag_levels if cfg.dag is not None else 0,
         "pretrain_env_steps": pretrain,
     }
-    checkpoint_every = max(1, cfg.budget // 10)
-    loop: dict[str, Any] = {"first_success": None, "updates": 0, "next": checkpoint_every}
+
+
+def run_task(cfg: TaskRunConfig, run: Run, config: Mapping[str, Any]) -> dict[str, Any]:
+    torch.manual_seed(cfg.seed)
+    rng = np.random.default_rng(cfg.seed)
+    env = make_env(cfg.env, reward_free=False, seed=cfg.seed)
+    if cfg.dag is not None:
+        dag = load_dag(cfg.dag)
+    else:
+        dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_dim)
+    actions = action_set(dag, cfg.actions, cfg.dag_levels)
+    agent = build_agent(cfg, env, len(actions), rng, run.log)
+    walker = Walker(env, dag, max_node_steps=cfg.train.max_node_steps, gamma=cfg.agent.gamma)
+    pretrain = (dag.env_steps or 0) if cfg.dag is not None else 0
+    metrics = first_metrics(cfg, env, dag, actions, pretrain)
+    progress = Progress(max(1, cfg.budget // 10))
+    parts: dict[str, Stateful] = {
+        "agent": agent,
+        "walker": walker,
+        "random": RandomState(rng),
+        "progress": progress,
+    }
+    loop = RunLoop(run, config, metrics)
     if cfg.resume:
-        found = open_checkpoint(run.root, config)
-        if found is None:
+        if loop.resume(parts) is None:
             run.console.print(f"resume=true: no checkpoint in {run.root}, starting at step 0")
         else:
-            arrays, meta = found
-            agent.load_state(arrays, meta["agent"])
-            walker.restore(meta["walker"])
-            set_rng_state(rng, meta["rng"])
-            torch.set_rng_state(torch.from_numpy(np.array(arrays["torch_rng"])))
-            loop, metrics = meta["loop"], {**meta["metrics"], "status": "running"}
             run.console.print(
                 f"resumed {run.root} at env step {walker.env_steps:,}", soft_wrap=True
             )
-    run.write_metrics(metrics)  # after the resume check: a refused resume keeps the old file
-    run.log_hparams(flatten(config))
-    first_success: int | None = loop["first_success"]
-    updates: int = loop["updates"]
-    next_checkpoint: int = loop["next"]
-    logged = len(walker.episode_log)
-    sps_mark = (walker.env_steps, time.time())
-    stage = "task phase"
-    try:
-        with run.phase(f"{cfg.method} {cfg.env.name} {cfg.env.task}", cfg.budget) as advance:
-            advance(walker.env_steps)  # a resumed run starts part-way
-            while walker.env_steps < cfg.budget:
-                obs, before = walker.obs, walker.env_steps
-                a = agent.act(obs, before)
-                out = walker.run(actions[a])
-                stats = agent.observe(obs, a, out, walker.env_steps)
-                if stats:
-                    updates += 1
-                    if updates % cfg.train.log_every == 1:
-                        for tag, value in stats.items():
-                            run.log(tag, value, walker.env_steps)
-                        run.log(
-                            "charts/epsilon",
-                            cfg.train.epsilon(walker.env_steps, cfg.budget),
-                            walker.env_steps,
-                        )
-                if out.terminated and first_success is None:
-                    first_success = walker.env_steps
-                for step, ret, length in walker.episode_log[logged:]:
-                    run.log("charts/episodic_return", ret, step)
-                    run.log("charts/episodic_length", length, step)
-                logged = len(walker.episode_log)
-                if walker.env_steps - sps_mark[0] >= 1000:
-                    now = time.time()
-                    run.log(
-                        "charts/SPS",
-                        (walker.env_steps - sps_mark[0]) / max(now - sps_mark[1], 1e-9),
-                        walker.env_steps,
-                    )
-                    sps_mark = (walker.env_steps, now)
-                if walker.env_steps >= next_checkpoint:  # resume=true continues from here
-                    next_checkpoint += checkpoint_every
-                    loop = {
-                        "first_success": first_success,
-                        "updates": updates,
-                        "next": next_checkpoint,
-                    }
-                    _checkpoint(run, config, agent, walker, rng, loop, metrics)
-                    run.write_metrics({**metrics, **_progress(walker, first_success, pretrain)})
-                advance(walker.env_steps - before)
+    loop.write(status="running")  # after the resume check: a refused resume keeps the old file
+    run.log_hparams(flatten_config(config))
+
+    def so_far() -> dict[str, Any]:
+        return _progress(walker, progress.first_success, pretrain)
+
+    loop.stage = "task phase"
+    with loop.guard(so_far, label=f"{cfg.method} "):
+        train(cfg, run, loop, agent, walker, actions, progress, parts, so_far)
         train_seconds = time.time() - run.started
         run.log("charts/SPS", walker.env_steps / max(train_seconds, 1e-9), walker.env_steps)
-        stage = "evaluation"
+        loop.stage = "evaluation"
         evaluation, eval_walker = evaluate_policy(cfg, dag, actions, agent)
-    except RunError as e:  # metrics.json keeps what was learned up to the fault
-        metrics.update(_progress(walker, first_success, pretrain))
-        metrics.update({"status": "failed", "error": f"{stage}: {e}"})
-        run.write_metrics(metrics)
-        raise type(e)(f"{cfg.method} {stage}: {e}") from None
-    except KeyboardInterrupt:
-        metrics.update(_progress(walker, first_success, pretrain))
-        metrics.update({"status": "interrupted", "error": f"interrupted in {stage}"})
-        run.write_metrics(metrics)
-        raise
-    metrics.update(_progress(walker, first_success, pretrain))
-    metrics.update(
+    loop.metrics.update(so_far())
+    loop.metrics.update(
         {
-            "status": "complete",
             "eval": evaluation,
             "final_success_rate": evaluation["success_rate"],
             "final_mean_return": evaluation["mean_return"],
-            "updates": updates,
+            "updates": agent.updates,
             "train_seconds": train_seconds,
             "sps": walker.env_steps / max(train_seconds, 1e-9),
         }
     )
     if isinstance(agent, DCEOAgent):
-        metrics["options_started"] = agent.options_started
+        loop.metrics["options_started"] = agent.options_started
     write_figures(run, cfg.env, agent, walker, eval_walker, cfg.method)
-    metrics["wall_seconds"] = time.time() - run.started
-    run.write_metrics(metrics)
-    return metrics
+    loop.write(status="complete", wall_seconds=time.time() - run.started)
+    return loop.metrics
 
 
-def _checkpoint(
+def train(
+    cfg: TaskRunConfig,
     run: Run,
-    config: Mapping[str, Any],
+    loop: RunLoop,
     agent: TaskAgent,
     walker: Walker,
-    rng: np.random.Generator,
-    loop: dict[str, Any],
-    metrics: dict[str, Any],
+    actions: list[int],
+    progress: Progress,
+    parts: Mapping[str, Stateful],
+    so_far: Callable[[], dict[str, Any]],
 ) -> None:
-    """Agent (networks, optimizers, replay), walker mid-episode, RNG states and counters."""
-    arrays, agent_meta = agent.state()
-    arrays["torch_rng"] = torch.get_rng_state().numpy()
-    meta = {
-        "config": resumable(config),
-        "agent": agent_meta,
-        "walker": walker.snapshot(),
-        "rng": rng_state(rng),
-        "loop": loop,
-        "metrics": metrics,
-    }
-    write_checkpoint(run.root / CHECKPOINT, arrays, meta)
+    """The task phase: ``budget`` env steps of act, run the node, observe, with episode
+    scalars, env steps/s, and a checkpoint every tenth of the budget."""
+    logged = len(walker.episode_log)
+    sps_mark = (walker.env_steps, time.time())
+    every = max(1, cfg.budget // 10)
+    with run.phase(f"{cfg.method} {cfg.env.name} {cfg.env.task}", cfg.budget) as advance:
+        advance(walker.env_steps)  # a resumed run starts part-way
+        while walker.env_steps < cfg.budget:
+            obs, before = walker.obs, walker.env_steps
+            a = agent.act(obs, before)
+            out = walker.run(actions[a])
+            agent.observe(obs, a, out, walker.env_steps)
+            if out.terminated and progress.first_success is None:
+                progress.first_success = walker.env_steps
+            for step, ret, length in walker.episode_log[logged:]:
+                run.log("charts/episodic_return", ret, step)
+                run.log("charts/episodic_length", length, step)
+            logged = len(walker.episode_log)
+            if walker.env_steps - sps_mark[0] >= 1000:
+                now = time.time()
+                sps = (walker.env_steps - sps_mark[0]) / max(now - sps_mark[1], 1e-9)
+                run.log("charts/SPS", sps, walker.env_steps)
+                sps_mark = (walker.env_steps, now)
+            if walker.env_steps >= progress.next_checkpoint:  # resume=true continues from here
+                progress.next_checkpoint += every
+                loop.checkpoint(parts)
+                run.write_metrics({**loop.metrics, **so_far()})
+            advance(walker.env_steps - before)
 
 
 def _progress(walker: Walker, first_success: int | None, pretrain: int) -> dict[str, Any]:

@@ -6,9 +6,9 @@
 defaults:
   - submitit_slurm
   - _self_
-timeout_min: 30          # per run: DoorKey-16 discover ~3 min, the slowest baseline (DCEO, 100k) ~8 min
+timeout_min: 30          # per run, with headroom over the measured costs in docs/cluster.md
 cpus_per_task: 1         # = torch_threads
-mem_gb: 2                # peak RSS of a run is under 1 GiB
+mem_gb: 2                # peak RSS per run: docs/cluster.md
 tasks_per_node: 1
 nodes: 1
 array_parallelism: 64    # runs of the sweep in the queue at once

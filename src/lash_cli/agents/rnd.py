@@ -1,21 +1,27 @@
-"""Random Network Distillation (Burda et al. 2019) as a bonus on the DQN core.
+"""Random Network Distillation (Burda et al. 2019): a novelty bonus relabelled onto replayed
+batches of the off-policy learner.
 
 A frozen random ``target`` net and a trained ``predictor`` net read normalised observations
-(running mean/std, clipped to ±5); the bonus is the predictor's squared error on ``s'``, divided
-by a running std of the discounted intrinsic return (as CleanRL's ``ppo_rnd`` and the paper do).
-With DQN the bonus is recomputed when a batch is replayed, so stale novelty is not stored."""
+(running mean/std, clipped); the bonus is the predictor's squared error on ``s'``, divided by
+a running std of the discounted intrinsic return (as CleanRL's ``ppo_rnd`` and the paper do).
+It is recomputed whenever a batch is replayed, so stale novelty is never stored."""
 
 from __future__ import annotations
-
-from typing import Any
 
 import numpy as np
 import torch
 
-from lash_cli.agents.dqn import mlp
 from lash_cli.buffers import Batch
-from lash_cli.schema import RNDConfig
-from lash_cli.state import load_module, load_optimizer, module_arrays, optimizer_state
+from lash_cli.config.baseline import RNDConfig
+from lash_cli.core.networks import build, seeded
+from lash_cli.core.spaces import ObsSpec
+from lash_cli.core.state import (
+    State,
+    load_module_state,
+    load_optimizer_state,
+    module_state,
+    optimizer_state,
+)
 
 
 class RunningMeanStd:
@@ -36,20 +42,28 @@ class RunningMeanStd:
         self.var = m2 / total
         self.count = total
 
+    def state_dict(self) -> State:
+        return {"mean": np.asarray(self.mean), "var": np.asarray(self.var), "count": self.count}
+
+    def load_state_dict(self, state: State) -> None:
+        self.mean, self.var = np.array(state["mean"]), np.array(state["var"])
+        self.count = float(state["count"])
+
 
 class RND:
-    def __init__(self, obs_dim: int, cfg: RNDConfig, seed: int) -> None:
+    """The task reward plus the RND bonus: a :class:`~lash_cli.agents.learner.Relabel`."""
+
+    def __init__(self, spec: ObsSpec, cfg: RNDConfig, seed: int) -> None:
         self.cfg = cfg
-        with torch.random.fork_rng(devices=[]):
-            torch.manual_seed(seed)
-            self.target = mlp(obs_dim, cfg.hidden, cfg.out_dim)
-            self.predictor = mlp(obs_dim, cfg.hidden, cfg.out_dim)
+        with seeded(seed):
+            self.target = build(spec, cfg.hidden, cfg.out_dim)
+            self.predictor = build(spec, cfg.hidden, cfg.out_dim)
         self.target.requires_grad_(False)
         self.optim = torch.optim.Adam(self.predictor.parameters(), lr=cfg.lr, fused=True)
-        self.obs_stats = RunningMeanStd((obs_dim,))
+        self.obs_stats = RunningMeanStd(spec.shape)
         self.return_stats = RunningMeanStd()
         self._return = 0.0
-        self.last_loss = 0.0
+        self.stats: dict[str, float] = {}
 
     def _normalise(self, obs: np.ndarray) -> torch.Tensor:
         x = (obs - self.obs_stats.mean) / np.sqrt(self.obs_stats.var + 1e-8)
@@ -68,47 +82,32 @@ class RND:
         self._return = self._return * self.cfg.int_gamma + r
         self.return_stats.update(np.array([self._return]))
 
-    def reward(self, batch: Batch) -> np.ndarray:
-        """The normalised bonus of each ``s'`` in the batch; trains the predictor on them."""
+    def rewards(self, batch: Batch) -> np.ndarray:
+        """Stored reward plus the normalised bonus of each ``s'``; trains the predictor."""
         error = self._error(self._normalise(batch.next_obs))
         loss = error.mean()
         self.optim.zero_grad(set_to_none=True)
         loss.backward()
         self.optim.step()
-        self.last_loss = loss.item()
+        self.stats = {"losses/rnd_predictor": loss.item()}
         scale = np.sqrt(self.return_stats.var + 1e-8)
-        return (self.cfg.int_coef * error.detach().numpy() / scale).astype(np.float32)
+        bonus = (self.cfg.int_coef * error.detach().numpy() / scale).astype(np.float32)
+        return batch.reward + bonus[:, None]
 
-    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        optim_arrays, optim_meta = optimizer_state("rnd.optim", self.optim)
-        arrays = {
-            **module_arrays("rnd.target", self.target),
-            **module_arrays("rnd.predictor", self.predictor),
-            **optim_arrays,
-            "rnd.obs_mean": self.obs_stats.mean,
-            "rnd.obs_var": self.obs_stats.var,
-        }
-        meta = {
-            "optim": optim_meta,
-            "obs_count": self.obs_stats.count,
-            "return_stats": [
-                self.return_stats.mean.item(),
-                self.return_stats.var.item(),
-                self.return_stats.count,
-            ],
+    def state_dict(self) -> State:
+        return {
+            "target": module_state(self.target),
+            "predictor": module_state(self.predictor),
+            "optim": optimizer_state(self.optim),
+            "obs_stats": self.obs_stats.state_dict(),
+            "return_stats": self.return_stats.state_dict(),
             "return": self._return,
         }
-        return arrays, meta
 
-    def load_state(self, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
-        load_module("rnd.target", self.target, arrays)
-        load_module("rnd.predictor", self.predictor, arrays)
-        load_optimizer("rnd.optim", self.optim, arrays, meta["optim"])
-        self.obs_stats.mean = np.array(arrays["rnd.obs_mean"])
-        self.obs_stats.var = np.array(arrays["rnd.obs_var"])
-        self.obs_stats.count = float(meta["obs_count"])
-        mean, var, count = meta["return_stats"]
-        self.return_stats.mean = np.array(mean)
-        self.return_stats.var = np.array(var)
-        self.return_stats.count = float(count)
-        self._return = float(meta["return"])
+    def load_state_dict(self, state: State) -> None:
+        load_module_state(self.target, state["target"])
+        load_module_state(self.predictor, state["predictor"])
+        load_optimizer_state(self.optim, state["optim"])
+        self.obs_stats.load_state_dict(state["obs_stats"])
+        self.return_stats.load_state_dict(state["return_stats"])
+        self._return = float(state["return"])

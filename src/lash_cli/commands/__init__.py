@@ -9,6 +9,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from lash_cli.config import config_dir
+
 # name -> (module holding `app`, one-line summary); later commands plug in here.
 COMMANDS: dict[str, tuple[str, str]] = {
     "discover": (
@@ -28,15 +30,6 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "success-rate table and figures from a sweep of runs",
     ),
 }
-
-
-def config_dir() -> Path:
-    """conf/ inside an installed package, else the repository's conf/ (editable install)."""
-    package = Path(__file__).resolve().parents[1]
-    for candidate in (package / "conf", package.parents[1] / "conf"):
-        if (candidate / "discover.yaml").is_file():
-            return candidate
-    raise FileNotFoundError(f"lash cannot find its conf/ folder near {package}")
 
 
 CONFIG_DIR = str(config_dir())
@@ -62,7 +55,7 @@ def output_dir() -> Path:
 def user_errors(command: str) -> Iterator[None]:
     """Report bad input (:class:`ConfigError`, exit status 2) or a fault that stopped the run
     (:class:`RunError`, a disk error; exit status 3) as one line on stderr."""
-    from lash_cli.errors import ConfigError, RunError
+    from lash_cli.core.errors import ConfigError, RunError
 
     try:
         yield
@@ -98,21 +91,23 @@ def print_config(console: Any, cfg: dict[str, Any], path: Path) -> None:
     atomic_write_text(path, text)
 
 
-def set_threads(setting: int) -> None:
-    """Apply ``torch_threads``. One is the default: on the 2-core reference machine two threads
-    cut a Laplacian step from 12.5 to 8.2 ms when idle, but slowed it 10x or more whenever any
-    other process shared a core (docs/RESULTS.md); one thread degrades gracefully."""
-    from lash_cli.errors import ConfigError
-
-    if isinstance(setting, bool) or not isinstance(setting, int) or setting < 1:
-        raise ConfigError(f"torch_threads={setting!r} is invalid: must be an integer >= 1")
+def set_threads(threads: int) -> None:
+    """Apply ``torch_threads`` (one by default: on a shared 2-core machine more threads slow
+    training whenever another process shares a core, docs/RESULTS.md), flush denormal floats
+    (Adam's moments drift into them, and the CPU handles them far slower) and refuse
+    nondeterministic kernels: same seed and config, same numbers."""
     import torch
 
-    torch.set_num_threads(setting)
-    # Adam's second moments and small gradients drift into denormal floats, which the CPU
-    # handles far slower: flushing them to zero took `lash baseline experiment=doorkey16_short
-    # baseline=dqn budget=20000` from 1,227 to 1,418-1,463 env steps/s (docs/RESULTS.md).
+    torch.set_num_threads(threads)
     torch.set_flush_denormal(True)
-    # Same seed and config, same numbers: refuse any nondeterministic kernel (none is used on
-    # CPU today; this keeps it so).
     torch.use_deterministic_algorithms(True)
+
+
+def stop_on_signals() -> None:
+    """Turn SIGTERM (cluster preemption, ``kill``) into the same stop as Ctrl-C."""
+    import signal
+
+    def stop(signum: int, _frame: Any) -> None:
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    signal.signal(signal.SIGTERM, stop)

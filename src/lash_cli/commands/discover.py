@@ -14,10 +14,10 @@ from lash_cli.commands import (
     output_dir,
     print_config,
     set_threads,
+    stop_on_signals,
     to_plain,
     user_errors,
 )
-from lash_cli.errors import stop_on_signals
 
 if TYPE_CHECKING:
     from lash_cli.skills.dag import SkillDAG
@@ -47,20 +47,20 @@ def summary_table(dag: SkillDAG) -> Table:
 
 @hydra.main(config_path=CONFIG_DIR, config_name="discover", version_base="1.3")
 def app(cfg: DictConfig) -> None:
-    from lash_cli.schema import DiscoverConfig
+    from lash_cli.config.discover import DiscoverConfig
 
     stop_on_signals()
     plain = to_plain(cfg)
     with user_errors("discover"):
-        dcfg = DiscoverConfig.from_mapping(plain)  # before torch is imported: under a second
-        set_threads(plain["torch_threads"])
+        dcfg = DiscoverConfig.parse(plain)  # before torch is imported: under a second
+    set_threads(dcfg.torch_threads)
     from lash_cli.discovery import discover
     from lash_cli.runs import Run
 
     console = Console(stderr=False)
     run_dir = output_dir()
     print_config(console, plain, run_dir / "config.yaml")
-    run = Run(run_dir, console=console, show_progress=bool(plain.get("progress", True)))
+    run = Run(run_dir, console=console, show_progress=dcfg.progress)
     try:
         with user_errors("discover"):
             dag = discover(dcfg, run, plain)

@@ -13,11 +13,12 @@ from lash_cli.commands import CONFIG_DIR, output_dir, to_plain, user_errors
 
 @hydra.main(config_path=CONFIG_DIR, config_name="evaluate", version_base="1.3")
 def app(cfg: DictConfig) -> None:
-    from lash_cli.evaluation import EvaluateConfig, evaluate
+    from lash_cli.config.evaluate import EvaluateConfig
+    from lash_cli.report.evaluate import evaluate
 
     plain = to_plain(cfg)
     with user_errors("evaluate"):
-        ecfg = EvaluateConfig.from_mapping(plain)
+        ecfg = EvaluateConfig.parse(plain)
         console = Console(width=None if sys.stdout.isatty() else 150)  # tables fit in logs
         out = output_dir()
         result = evaluate(ecfg, out, console)

@@ -8,8 +8,14 @@ from omegaconf import DictConfig
 from rich.console import Console
 from rich.table import Table
 
-from lash_cli.commands import output_dir, print_config, set_threads, to_plain, user_errors
-from lash_cli.errors import stop_on_signals
+from lash_cli.commands import (
+    output_dir,
+    print_config,
+    set_threads,
+    stop_on_signals,
+    to_plain,
+    user_errors,
+)
 
 
 def summary_table(metrics: dict[str, Any]) -> Table:
@@ -34,13 +40,13 @@ def summary_table(metrics: dict[str, Any]) -> Table:
 
 
 def task_app(command: str, cfg: DictConfig) -> None:
-    from lash_cli.schema import TaskRunConfig
+    from lash_cli.config.task import TaskRunConfig
 
     stop_on_signals()
     plain = to_plain(cfg)
     with user_errors(command):
         tcfg = TaskRunConfig.from_mapping(plain)  # before torch is imported: under a second
-        set_threads(plain["torch_threads"])
+        set_threads(int(plain["torch_threads"]))
         from lash_cli.tasks import locate_dag, run_task
 
         tcfg = locate_dag(tcfg)
@@ -49,7 +55,7 @@ def task_app(command: str, cfg: DictConfig) -> None:
     console = Console()
     run_dir = output_dir()
     print_config(console, plain, run_dir / "config.yaml")
-    run = Run(run_dir, console=console, show_progress=bool(plain.get("progress", True)))
+    run = Run(run_dir, console=console, show_progress=bool(plain["progress"]))
     try:
         with user_errors(command):
             metrics = run_task(tcfg, run, plain)

@@ -10,8 +10,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from lash_cli.envs.config import EnvConfig
+from lash_cli.config.env import EnvConfig
 from lash_cli.envs.minigrid_env import LashEnv
+
+_TASK = {"fourrooms": "reach_goal", "doorkey": "open_door"}  # any: the graph ignores it
 
 
 @dataclass
@@ -82,13 +84,13 @@ class StateGraph:
 def enumerate_states(cfg: EnvConfig) -> StateGraph:
     """The reachable state graph of cfg's layout. Cached on (name, size, layout_seed), the only
     fields that change the graph; each call returns its own copy, so callers may mutate it."""
-    cfg.validate()
     return _enumerate(cfg.name, cfg.size, cfg.layout_seed).copy()
 
 
 @functools.lru_cache(maxsize=32)
 def _enumerate(name: str, size: int, layout_seed: int) -> StateGraph:
-    env = LashEnv(EnvConfig(name=name, size=size, layout_seed=layout_seed), reward_free=True)
+    cfg = EnvConfig(name, size, layout_seed, max_steps=None, random_start=False, task=_TASK[name])
+    env = LashEnv(cfg, reward_free=True)
     n_actions = len(env.action_names)
     start = env.start_state
     states = [start]

@@ -18,7 +18,8 @@ from minigrid.core.world_object import Door, Goal, Key, WorldObj
 from minigrid.envs import DoorKeyEnv, FourRoomsEnv
 from minigrid.minigrid_env import MiniGridEnv
 
-from lash_cli.envs.config import EnvConfig
+from lash_cli.config.env import EnvConfig
+from lash_cli.core.spaces import ObsSpec
 
 DIRECTION_NAMES = ("right", "down", "left", "up")
 """Actions 0..3, in MiniGrid's direction order (0=E, 1=S, 2=W, 3=N)."""
@@ -58,8 +59,16 @@ class LashEnv(gym.Env[np.ndarray, np.int64]):
 
     metadata: dict[str, Any] = {"render_modes": []}
 
-    def __init__(self, cfg: EnvConfig, *, reward_free: bool, seed: int | None = None) -> None:
-        cfg.validate()
+    def __init__(
+        self,
+        cfg: EnvConfig,
+        *,
+        reward_free: bool,
+        seed: int | None = None,
+        start_states: list[tuple[int, ...]] | None = None,
+    ) -> None:
+        if cfg.random_start and start_states is None:
+            raise ValueError("env.random_start needs the reachable states: build it by make_env")
         self.cfg = cfg
         self.reward_free = reward_free
         self._doorkey = cfg.name == "doorkey"
@@ -67,7 +76,6 @@ class LashEnv(gym.Env[np.ndarray, np.int64]):
         self._scale = 1.0 / (cfg.size - 1)
         self._episode_length = cfg.episode_length
         self._steps: int | None = None  # None until the first reset()
-        self._start_pool: list[tuple[int, ...]] | None = None
 
         self.action_names: tuple[str, ...] = DIRECTION_NAMES
         self.state_fields: tuple[str, ...] = ("x", "y")
@@ -75,6 +83,7 @@ class LashEnv(gym.Env[np.ndarray, np.int64]):
             self.action_names += ("pickup", "toggle")
             self.state_fields += ("dir", "has_key", "door_open")
         self.obs_dim = 8 if self._doorkey else 2
+        self.obs_spec = ObsSpec.vector(self.obs_dim)
         self.action_space = spaces.Discrete(len(self.action_names))
         low = np.zeros(self.obs_dim, dtype=np.float32)
         high = np.ones(self.obs_dim, dtype=np.float32)
@@ -87,6 +96,11 @@ class LashEnv(gym.Env[np.ndarray, np.int64]):
         """The layout's fixed start (MiniGrid's start cell and, for DoorKey, its start dir)."""
         self._start_dir = self._mg.agent_dir
         self.goal: tuple[int, int] = _find(self._mg, Goal)[1]
+        # random starts: the reachable states, in task mode without those where the task
+        # already holds, so an episode never starts solved
+        self._start_pool: list[tuple[int, ...]] | None = None
+        if start_states is not None:
+            self._start_pool = [s for s in start_states if reward_free or not self._holds(s)]
         if seed is not None:
             self._np_random, self._np_random_seed = seeding.np_random(seed)
             self.action_space.seed(seed)
@@ -255,15 +269,7 @@ class LashEnv(gym.Env[np.ndarray, np.int64]):
         return self.obs_of(state), {"state": state, "success": self._success()}
 
     def _random_start_pool(self) -> list[tuple[int, ...]]:
-        """All reachable states; in task mode without those where the task already holds, so an
-        episode never starts solved."""
-        if self._start_pool is None:
-            from lash_cli.envs.graph import enumerate_states  # graph builds LashEnvs itself
-
-            pool = enumerate_states(self.cfg).states
-            if not self.reward_free:
-                pool = [s for s in pool if not self._holds(s)]
-            self._start_pool = pool
+        assert self._start_pool is not None
         return self._start_pool
 
     def _holds(self, state: tuple[int, ...]) -> bool:
@@ -309,8 +315,3 @@ class LashEnv(gym.Env[np.ndarray, np.int64]):
             spec["key"] = list(self.key_pos)
             spec["door"] = list(self.door_pos)
         return spec
-
-
-def make_env(cfg: EnvConfig, *, reward_free: bool, seed: int | None = None) -> LashEnv:
-    """Build the env for cfg (validated). No gymnasium wrappers: they only cost time per step."""
-    return LashEnv(cfg, reward_free=reward_free, seed=seed)

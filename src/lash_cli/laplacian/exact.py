@@ -8,7 +8,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from lash_cli.laplacian.encoder import Encoder
+from lash_cli.core.networks import Encoder
 
 
 def exact_eigenvectors(laplacian: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:

@@ -12,9 +12,17 @@ import numpy as np
 import torch
 
 from lash_cli.buffers import TrajectoryBuffer
-from lash_cli.errors import check_finite
-from lash_cli.laplacian.config import LaplacianConfig
-from lash_cli.laplacian.encoder import Encoder
+from lash_cli.config.laplacian import LaplacianConfig
+from lash_cli.core.errors import check_finite
+from lash_cli.core.networks import Encoder, seeded
+from lash_cli.core.spaces import ObsSpec
+from lash_cli.core.state import (
+    State,
+    generator_state,
+    load_generator_state,
+    load_optimizer_state,
+    optimizer_state,
+)
 from lash_cli.laplacian.objectives import allo_dual_step, allo_loss, ggdo_loss
 
 LogFn = Callable[[str, float, int], None]
@@ -22,12 +30,11 @@ ProgressFn = Callable[[int], None]
 CheckpointFn = Callable[[int, Encoder], None]
 
 
-def build_encoder(cfg: LaplacianConfig, obs_dim: int, seed: int) -> Encoder:
+def build_encoder(cfg: LaplacianConfig, spec: ObsSpec, seed: int) -> Encoder:
     """A fresh encoder whose initial weights depend on ``seed`` only, without disturbing the
     caller's global torch RNG."""
-    with torch.random.fork_rng(devices=[]):
-        torch.manual_seed(seed)
-        return Encoder(obs_dim, cfg.d, cfg.hidden)
+    with seeded(seed):
+        return Encoder(spec, cfg.d, cfg.hidden)
 
 
 class LaplacianLearner:
@@ -70,6 +77,19 @@ class LaplacianLearner:
             self.duals = allo_dual_step(self.duals, errors, cfg.dual_lr, cfg.dual_clip)
         return torch.stack([total.detach(), positive.detach(), orthogonality.detach()])
 
+    def state_dict(self) -> State:
+        """Adam's state, the duals and the pair sampler (the encoder is its owner's)."""
+        return {
+            "optim": optimizer_state(self.optimizer),
+            "duals": self.duals.numpy().copy(),
+            "rng": generator_state(self.rng),
+        }
+
+    def load_state_dict(self, state: State) -> None:
+        load_optimizer_state(self.optimizer, state["optim"])
+        self.duals = torch.from_numpy(np.array(state["duals"]))
+        load_generator_state(self.rng, state["rng"])
+
 
 def train_laplacian(
     cfg: LaplacianConfig,
@@ -94,7 +114,7 @@ def train_laplacian(
         raise ValueError(f"the trajectory buffer holds {len(buffer)} states; need at least 2")
     obs_dim = int(buffer.obs.shape[1])
     if encoder is None:
-        encoder = build_encoder(cfg, obs_dim, seed)
+        encoder = build_encoder(cfg, ObsSpec.vector(obs_dim), seed)
     elif encoder.obs_dim != obs_dim or encoder.d != cfg.d:
         raise ValueError(
             f"warm-start encoder maps {encoder.obs_dim} -> {encoder.d}, "

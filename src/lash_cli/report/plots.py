@@ -13,27 +13,19 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from lash_cli.envs.config import EnvConfig
-from lash_cli.envs.graph import StateGraph, enumerate_states
-from lash_cli.envs.minigrid_env import make_env
-from lash_cli.explore import RandomExplorer, explore
-from lash_cli.report.figures import _panels, cell_grid, plt
+from lash_cli.config.env import EnvConfig
+from lash_cli.envs import StateGraph, enumerate_states, make_env
+from lash_cli.report.figures import _panels, cell_grid, plt, visits_array
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
+from lash_cli.skills.explore import RandomExplorer, explore
 
 ARROWS = {"right": (1, 0), "down": (0, 1), "left": (-1, 0), "up": (0, -1)}
 LETTERS = {"pickup": "P", "toggle": "U"}
 
 
 def env_config(spec: Mapping[str, Any]) -> EnvConfig:
-    """The EnvConfig of a run's env spec (its episode length included)."""
-    return EnvConfig(
-        name=spec["name"],
-        size=int(spec["size"]),
-        layout_seed=int(spec["layout_seed"]),
-        max_steps=int(spec["max_steps"]),
-        task=spec.get("task") or ("reach_goal" if spec["name"] == "fourrooms" else "open_door"),
-    )
+    return EnvConfig.from_spec(spec)
 
 
 def _heat_axes(n_rows: int, n_cols: int, size: float = 2.6) -> tuple[Figure, np.ndarray]:
@@ -123,7 +115,6 @@ def random_walk_visits(
     dag: SkillDAG, spec: Mapping[str, Any], levels: int, steps: int, seed: int
 ) -> tuple[StateGraph, np.ndarray, np.ndarray]:
     """Visits of a uniform random walk over primitives ∪ skills of levels 1..levels."""
-    from lash_cli.report.figures import visits_array
 
     cfg = env_config(spec)
     env = make_env(cfg, reward_free=True, seed=seed)

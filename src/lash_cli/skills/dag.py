@@ -9,8 +9,8 @@ from typing import Any
 import numpy as np
 import torch
 
-from lash_cli.agents.dqn import QNetwork
-from lash_cli.laplacian.encoder import Encoder
+from lash_cli.core.networks import Encoder, QNetwork
+from lash_cli.core.spaces import ObsSpec, state_key
 
 
 @dataclass
@@ -42,15 +42,14 @@ class PlanTable:
 
     def row(self, obs: np.ndarray) -> int | None:
         if not self._rows and len(self.obs):
-            self._rows.update((o.tobytes(), i) for i, o in enumerate(self.obs))
-        return self._rows.get(obs.tobytes())
+            self._rows.update((state_key(o), i) for i, o in enumerate(self.obs))
+        return self._rows.get(state_key(obs))
 
 
 @dataclass
 class Level:
     level: int
     encoder: Encoder
-    encoder_arch: dict[str, Any]
     networks: list[QNetwork]
     skills: list[int]  # node ids
     laplacian: dict[str, Any] = field(default_factory=dict)  # config and quality of this level
@@ -58,8 +57,8 @@ class Level:
 
 
 class SkillDAG:
-    """Frozen skill library. Greedy choices of frozen skills are memoised per observation: the
-    state spaces are small and discrete, so executing deep skills costs a dict lookup."""
+    """Frozen skill library. Greedy choices of frozen skills are memoised per state
+    (:func:`~lash_cli.core.spaces.state_key`), so executing deep skills costs a dict lookup."""
 
     def __init__(
         self,
@@ -76,6 +75,10 @@ class SkillDAG:
         self.skills: list[Skill] = []
         self._q_memo: dict[tuple[int, bytes], np.ndarray] = {}
         self.env_steps: int | None = None  # reward-free env steps spent discovering it
+
+    @property
+    def spec(self) -> ObsSpec:
+        return ObsSpec.vector(self.obs_dim)
 
     @property
     def n_primitives(self) -> int:
@@ -117,7 +120,7 @@ class SkillDAG:
     def skill_q(self, node: int, obs: np.ndarray) -> np.ndarray:
         """Q values of a frozen skill over its action set (memoised): from its level's plan
         table where it holds the state, else from its network."""
-        key = (node, obs.tobytes())
+        key = (node, state_key(obs))
         q = self._q_memo.get(key)
         if q is None:
             s = self.skill(node)

@@ -8,28 +8,14 @@ depth, so learners can use the transitions from inside executed sub-skills too."
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from lash_cli.buffers import TrajectoryBuffer
+from lash_cli.core.decisions import DecisionHook, Outcome
 from lash_cli.envs.minigrid_env import LashEnv
 from lash_cli.skills.dag import SkillDAG
-
-# (obs, node, next_obs, primitive steps, discounted reward, terminated)
-DecisionHook = Callable[[np.ndarray, int, np.ndarray, int, float, bool], None]
-
-
-@dataclass
-class Outcome:
-    obs: np.ndarray  # observation after the node finished (or was cut)
-    state: tuple[int, ...]  # tabular state after it
-    steps: int  # primitive steps taken
-    reward: float  # Σ γ^t r_t over those steps
-    terminated: bool  # the task ended the episode
-    ended: bool  # the episode ended (terminated or truncated)
 
 
 class Walker:
@@ -86,7 +72,7 @@ class Walker:
         self._episode_max = state
         self._return, self._length = 0.0, 0
 
-    def snapshot(self) -> dict[str, Any]:
+    def state_dict(self) -> dict[str, Any]:
         """Counters, visits, the episode in progress and the env's RNG, for a checkpoint. With a
         trajectory buffer only at an episode start (after :meth:`flush`)."""
         if self.trajectories is not None and len(self._episode_obs) != 1:
@@ -102,7 +88,7 @@ class Walker:
             "env_rng": self.env.np_random.bit_generator.state,
         }
 
-    def restore(self, snap: dict[str, Any]) -> None:
+    def load_state_dict(self, snap: dict[str, Any]) -> None:
         self.teleport(tuple(snap["state"]))
         self.env.np_random.bit_generator.state = snap["env_rng"]  # after teleport's reset
         steps, self._return, self._length, episode_max = snap["episode"]

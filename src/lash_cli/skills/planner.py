@@ -1,18 +1,16 @@
-"""Skills planned on the empirical model (``skills.learner=planned``).
+"""Skills planned on the outcome model (``skills.learner=planned``, the default).
 
-The environments are deterministic and a level's nodes are frozen, so one observed execution of
-node ``n`` from state ``s`` is its outcome ``(s', k)``. :class:`EmpiricalModel` keeps exactly the
-executions that were seen (no state, action or transition that was not visited: by default
-everything the run saw, ``skills.memory=level`` only the current level's phases), value
-iteration solves every skill's eigen-purpose SMDP on that model, and the level's Q network is
-then fitted to the planned values, so the DAG, its storage and its execution stay as they are.
+Value iteration solves every skill's eigen-purpose SMDP on the run's
+:class:`~lash_cli.skills.model.OutcomeModel` (exactly the executions that were seen: by default
+everything the run saw, with ``skills.memory=level`` only the current level's), and the level's
+Q network is then fitted to the planned values, so the DAG, its storage and its execution stay
+as they are.
 
 This replaces DQN's sample-by-sample credit assignment, which rarely propagates the rare
 transitions that matter (picking up the key, unlocking the door) into skills, by exact dynamic
 programming over the same data. The plan itself is kept in the DAG (:class:`PlanTable`), so a
-skill acts exactly as planned at every state the model holds; a fitted network is a poor copy of
-a plan (it picked a planned-optimal node at only 41–66 % of DoorKey-16x16 states), so it only
-covers the states the skill phase never saw."""
+skill acts exactly as planned at every state the model holds; a fitted network is a poor copy
+of a plan (docs/RESULTS.md), so it only covers the states the skill phase never saw."""
 
 from __future__ import annotations
 
@@ -22,75 +20,19 @@ import numpy as np
 import torch
 from torch import nn
 
-from lash_cli.agents.dqn import QNetwork
-from lash_cli.errors import check_finite
+from lash_cli.agents.learner import LogFn
+from lash_cli.config.agent import DQNConfig
+from lash_cli.core.errors import check_finite
+from lash_cli.core.networks import QNetwork
 from lash_cli.skills.dag import PlanTable
+from lash_cli.skills.execute import Walker
+from lash_cli.skills.learner import LevelSkills, level_critics
+from lash_cli.skills.model import OutcomeModel, value_iteration
+from lash_cli.skills.purpose import EigenPurpose
 
 UNKNOWN_MARGIN = 1.0
 """A node never executed from ``s`` is fitted to ``min_a Q(s, a) − UNKNOWN_MARGIN``: never
 preferred there. Eigen-purpose rewards are scaled so one good primitive step is worth ~1."""
-
-
-class EmpiricalModel:
-    """Observed SMDP transitions ``(s, node) → (s', k)``, states indexed in order of first sight."""
-
-    def __init__(self, obs_dim: int) -> None:
-        self.obs_dim = obs_dim
-        self.index: dict[bytes, int] = {}
-        self.states: list[np.ndarray] = []
-        self.outcomes: dict[tuple[int, int], tuple[int, int]] = {}
-
-    def _id(self, obs: np.ndarray) -> int:
-        key = obs.tobytes()
-        i = self.index.get(key)
-        if i is None:
-            i = self.index[key] = len(self.states)
-            self.states.append(np.array(obs, np.float32))
-        return i
-
-    def add(self, obs: np.ndarray, node: int, next_obs: np.ndarray, steps: int) -> None:
-        state = self._id(obs)
-        self.outcomes[(state, node)] = (self._id(next_obs), steps)
-
-    def record(
-        self, obs: np.ndarray, node: int, next_obs: np.ndarray, steps: int, _r: float, _t: bool
-    ) -> None:
-        """A :class:`~lash_cli.skills.execute.Walker` decision hook."""
-        self.add(obs, node, next_obs, steps)
-
-    @property
-    def n_states(self) -> int:
-        return len(self.states)
-
-    def observations(self) -> np.ndarray:
-        """``(S, obs_dim)``: the states in index order."""
-        return np.stack(self.states) if self.states else np.zeros((0, self.obs_dim), np.float32)
-
-    def arrays(self, prefix: str) -> dict[str, np.ndarray]:
-        """States and outcome rows ``(s, node, s', k)``, for a checkpoint."""
-        rows = [(s, n, s2, k) for (s, n), (s2, k) in self.outcomes.items()]
-        return {
-            f"{prefix}.states": self.observations(),
-            f"{prefix}.outcomes": np.asarray(rows, np.int64).reshape(-1, 4),
-        }
-
-    @classmethod
-    def from_arrays(cls, prefix: str, arrays: dict[str, np.ndarray]) -> EmpiricalModel:
-        states = arrays[f"{prefix}.states"]
-        model = cls(int(states.shape[1]))
-        for obs in states:
-            model._id(obs)
-        for s, n, s2, k in arrays[f"{prefix}.outcomes"].tolist():
-            model.outcomes[(s, n)] = (s2, k)
-        return model
-
-    def tables(self, n_nodes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(obs (S, dim), next (S, N) with −1 where unseen, steps (S, N))``."""
-        nxt = np.full((self.n_states, n_nodes), -1, np.int64)
-        steps = np.ones((self.n_states, n_nodes), np.int64)
-        for (s, n), (s2, k) in self.outcomes.items():
-            nxt[s, n], steps[s, n] = s2, k
-        return self.observations(), nxt, steps
 
 
 @dataclass
@@ -116,21 +58,12 @@ def plan(
     decision from ``s`` to ``s'`` earns ``f(s') − f(s)`` and bootstraps with ``gamma**k``. A state
     with no known outcome is worth 0, like a time limit."""
     known: np.ndarray = nxt >= 0
-    has_data = np.asarray(known.any(axis=1))
     safe = np.where(known, nxt, 0)
     reward = np.where(known[None], f.T[:, safe] - f.T[:, :, None], 0.0)  # (H, S, N)
-    discount = np.where(known, np.power(gamma, steps), 0.0)[None]
-    value = np.zeros(f.shape[::-1])  # (H, S)
     horizon = int(np.ceil(np.log(tol) / np.log(gamma))) if gamma < 1 else 10 * len(f) + 1
-    iterations = 0
-    while iterations < max(1, horizon):
-        iterations += 1
-        q = np.where(known[None], reward + discount * value[:, safe], -np.inf)
-        new = np.where(has_data[None], q.max(-1), 0.0)
-        delta = float(np.abs(new - value).max()) if new.size else 0.0
-        value = new
-        if delta < tol:
-            break
+    q, iterations = value_iteration(
+        nxt, steps, gamma, reward=reward, tol=tol, max_iterations=horizon
+    )
     return Plan(q=q, known=known, iterations=iterations)
 
 
@@ -191,3 +124,81 @@ def fit_network(
     has = np.repeat(with_data[None], len(heads), 0)
     agree = float((np.isclose(picked, best[..., 0]) & has).sum() / max(1, has.sum()))
     return {"losses/skill_fit": loss_value, "skills/fit_agreement": agree}
+
+
+class PlannedSkills:
+    """The level's skills planned on the outcome model: replanned ``replans`` times during the
+    phase (the behaviour follows the latest plan), then fitted into the level's network(s)."""
+
+    def __init__(
+        self,
+        walker: Walker,
+        model: OutcomeModel,
+        purpose: EigenPurpose,
+        n_skills: int,
+        network: str,
+        cfg: DQNConfig,
+        steps: int,
+        replans: int,
+        fit_steps: int,
+        level: int | None,
+        seed: int,
+        rng: np.random.Generator,
+        log: LogFn | None = None,
+    ) -> None:
+        dag = walker.dag
+        self.walker, self.model, self.purpose = walker, model, purpose
+        self.n_actions, self.cfg, self.fit_steps, self.seed = dag.n_nodes, cfg, fit_steps, seed
+        self.level, self.rng, self.log = level, rng, log
+        self.critics = level_critics(dag.spec, dag.n_nodes, n_skills, network, cfg, seed)
+        self.every = steps / replans
+        self.next_plan = self.every
+        self.current: Plan | None = None
+
+    def _plan(self) -> Plan:
+        nxt, steps = self.model.tables(self.n_actions, self.level)
+        return plan(self.purpose.batch(self.model.observations()), nxt, steps, self.cfg.gamma)
+
+    def greedy(self, skill: int, obs: np.ndarray) -> int:
+        state = self.model.get(obs)
+        choice = None
+        if self.current is not None and state is not None and state < self.current.q.shape[1]:
+            choice = self.current.greedy(skill, state)
+        return int(self.rng.integers(self.n_actions)) if choice is None else choice
+
+    def observe(
+        self, obs: np.ndarray, node: int, next_obs: np.ndarray, k: int, r: float, t: bool
+    ) -> None:
+        pass  # the outcome model hears every decision through the walker already
+
+    def after(self, done: int) -> None:
+        if done >= self.next_plan:
+            self.current = self._plan()
+            self.next_plan += self.every
+
+    def finish(self) -> LevelSkills:
+        """Fit the network(s) to the final plan; log the fit and the model's size."""
+        target = self._plan()
+        obs = self.model.observations()
+        n_skills = target.q.shape[0]
+        jobs = (
+            [(self.critics[0].q, list(range(n_skills)), list(range(n_skills)))]
+            if len(self.critics) == 1
+            else [(c.q, [0], [i]) for i, c in enumerate(self.critics)]
+        )
+        step = self.walker.env_steps
+        for i, (net, heads, plan_heads) in enumerate(jobs):
+            stats = fit_network(
+                net, heads, obs, target, plan_heads, self.fit_steps, self.cfg.lr, self.seed + i
+            )
+            if self.log is not None:
+                for tag, value in stats.items():
+                    self.log(tag, value, step)
+        if self.log is not None:
+            self.log("skills/model_states", float(self.model.n_states), step)
+            self.log("skills/model_pairs", float(self.model.pairs), step)
+            self.log("skills/plan_iterations", float(target.iterations), step)
+        return LevelSkills(
+            [c.q for c in self.critics],
+            [plan_table(obs, target, plan_heads) for _, _, plan_heads in jobs],
+        )

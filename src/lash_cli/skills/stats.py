@@ -17,40 +17,57 @@ import numpy as np
 from lash_cli.envs.minigrid_env import LashEnv
 from lash_cli.skills.dag import Skill, SkillDAG
 from lash_cli.skills.execute import Walker
+from lash_cli.skills.model import OutcomeModel
 
 State = tuple[int, ...]
 
 
-class NodeOutcomes:
-    """``(state, node) -> state'`` of running a node from a fresh episode, memoised."""
+class GroundTruth:
+    """What running a node from a fresh episode at a state does: the deterministic world's
+    truth, found by teleporting there once and kept in an
+    :class:`~lash_cli.skills.model.OutcomeModel` of its own (never the run's: teleporting to a
+    state is not exploring it)."""
 
     def __init__(self, walker: Walker) -> None:
         self.walker = walker
-        self._memo: dict[tuple[State, int], State] = {}
+        self.model = OutcomeModel(walker.dag.obs_dim)
+        self.states: list[State] = []  # tabular state of each model index
 
-    def __call__(self, state: State, node: int) -> State:
-        key = (state, node)
-        if key not in self._memo:
-            self.walker.teleport(state)
-            self._memo[key] = self.walker.run(node).state
-        return self._memo[key]
+    def id(self, state: State) -> int:
+        s = self.model.intern(self.walker.env.obs_of(state))
+        if s == len(self.states):
+            self.states.append(state)
+        return s
+
+    def next(self, s: int, node: int) -> int:
+        """The model index of the state ``node`` leads to from model state ``s``."""
+        found = self.model.next_of(s, node)
+        if found >= 0:
+            return found
+        self.walker.teleport(self.states[s])
+        out = self.walker.run(node)
+        s2 = self.id(out.state)
+        self.model.add(self.model.observations()[s], node, out.obs, out.steps)
+        return s2
 
 
 def optimal_gain(
-    outcomes: NodeOutcomes, value: Callable[[State], float], start: State, skill: Skill
+    truth: GroundTruth, value: Callable[[State], float], start: State, skill: Skill
 ) -> float:
-    """``max`` over decision sequences of ``value(s_L) − value(s_0)`` (exact, by memoised DP)."""
-    memo: dict[tuple[State, int], float] = {}
+    """``max`` over decision sequences of ``value(s_L) − value(s_0)`` (exact, by memoised DP
+    over the ground truth's state indices)."""
+    memo: dict[tuple[int, int], float] = {}
+    states = truth.states
 
-    def best(state: State, left: int) -> float:
+    def best(s: int, left: int) -> float:
         if left == 0:
-            return value(state)
-        key = (state, left)
+            return value(states[s])
+        key = (s, left)
         if key not in memo:
-            memo[key] = max(best(outcomes(state, a), left - 1) for a in range(skill.n_actions))
+            memo[key] = max(best(truth.next(s, a), left - 1) for a in range(skill.n_actions))
         return memo[key]
 
-    return best(start, skill.option_length) - value(start)
+    return best(truth.id(start), skill.option_length) - value(start)
 
 
 def _room(state: State, size: int) -> tuple[bool, bool]:
@@ -69,7 +86,7 @@ def skill_stats(
     primitive steps, and the share of starts it changed room / picked up the key / opened the
     door from (where those apply)."""
     walker = Walker(env, dag, max_node_steps=max_node_steps)
-    outcomes = NodeOutcomes(Walker(env, dag, max_node_steps=max_node_steps))
+    outcomes = GroundTruth(Walker(env, dag, max_node_steps=max_node_steps))
     fields = dag.state_fields
     out: dict[int, dict[str, float]] = {}
     for s in skills if skills is not None else dag.skills:

@@ -18,9 +18,8 @@ import torch
 from safetensors import SafetensorError
 from safetensors.torch import load, save
 
-from lash_cli.agents.dqn import QNetwork
-from lash_cli.errors import ConfigError
-from lash_cli.laplacian.encoder import Encoder
+from lash_cli.core.errors import ConfigError
+from lash_cli.core.networks import Encoder, QNetwork
 from lash_cli.runs import atomic_write_bytes, atomic_write_text
 from lash_cli.skills.dag import Level, PlanTable, Skill, SkillDAG
 
@@ -58,7 +57,7 @@ def save_dag(dag: SkillDAG, folder: Path, config: dict[str, Any] | None = None) 
                 "level": level.level,
                 "encoder": {
                     "file": files["encoder"],
-                    "arch": level.encoder_arch,
+                    "arch": level.encoder.arch(),
                     "sha256": encoder_sha,
                 },
                 "networks": [
@@ -224,15 +223,11 @@ def load_dag(folder: Path | str) -> SkillDAG:
             if n["kind"] != "primitive":
                 raise DAGError(f"{folder / MANIFEST}: node {n['id']} should be a primitive")
         for lv in m["levels"]:
-            ea = lv["encoder"]["arch"]
-            encoder = Encoder(int(ea["obs_dim"]), int(ea["d"]), [int(h) for h in ea["hidden"]])
+            encoder = Encoder.from_arch(lv["encoder"]["arch"])
             _load_weights(encoder, folder / lv["encoder"]["file"], sha(lv["encoder"]))
             networks = []
             for spec in lv["networks"]:
-                a = spec["arch"]
-                net = QNetwork(
-                    int(a["obs_dim"]), int(a["n_actions"]), int(a["n_heads"]), a["hidden"]
-                )
+                net = QNetwork.from_arch(spec["arch"])
                 _load_weights(net, folder / spec["file"], sha(spec))
                 networks.append(net)
             plans = [
@@ -264,7 +259,6 @@ def load_dag(folder: Path | str) -> SkillDAG:
             level = Level(
                 level=int(lv["level"]),
                 encoder=encoder,
-                encoder_arch=ea,
                 networks=networks,
                 skills=list(lv["skills"]),
                 laplacian=lv.get("laplacian", {}),

@@ -6,52 +6,17 @@ broken runs are listed and skipped."""
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from rich.console import Console
 from rich.table import Table
 
-from lash_cli.errors import ConfigError, reject_unknown_keys
+from lash_cli.config.evaluate import EvaluateConfig
+from lash_cli.core.errors import ConfigError
 from lash_cli.report import table as tab
 from lash_cli.report.collect import RunRecord, collect
 from lash_cli.runs import atomic_write_text, write_json
-
-
-@dataclass
-class EvaluateConfig:
-    runs: list[str]
-    group_by: list[str] = field(default_factory=list)
-    sort: str = "env"
-    only_env: str | None = None
-    figures: bool = True
-    discover_figures: int = 1  # discover runs per env whose eigenvectors and skills are drawn
-    walk_steps: int = 20_000  # primitive steps of each random walk in the visitation figure
-    resamples: int = 10_000  # bootstrap resamples
-    seed: int = 0
-
-    @classmethod
-    def from_mapping(cls, m: Mapping[str, Any]) -> EvaluateConfig:
-        keys = {k: v for k, v in m.items() if k not in ("command", "torch_threads", "progress")}
-        reject_unknown_keys(keys, cls.__dataclass_fields__, "")
-        runs = keys.get("runs")
-        if runs is None or runs == "" or runs == []:
-            raise ConfigError("runs is empty: pass runs=<folder or glob> or runs=[a,b]")
-        keys["runs"] = [str(r) for r in runs] if isinstance(runs, list) else [str(runs)]
-        group = keys.get("group_by") or []
-        keys["group_by"] = [str(g) for g in group] if isinstance(group, list) else [str(group)]
-        cfg = cls(**keys)
-        for key in ("discover_figures", "walk_steps", "resamples"):
-            if getattr(cfg, key) < (1 if key == "resamples" else 0):
-                raise ConfigError(f"{key}={getattr(cfg, key)} is invalid: must be >= 0")
-        allowed_sort = {"env", "method", *tab.COLUMNS, *cfg.group_by}
-        if cfg.sort not in allowed_sort:
-            raise ConfigError(
-                f"sort={cfg.sort!r} is unknown: allowed {', '.join(sorted(allowed_sort))}"
-            )
-        return cfg
 
 
 def slug(text: str) -> str:
@@ -72,6 +37,11 @@ def rich_tables(rows: list[dict[str, Any]], group_by: list[str]) -> list[Table]:
 
 
 def evaluate(cfg: EvaluateConfig, out: Path, console: Console) -> dict[str, Any]:
+    allowed_sort = {"env", "method", *tab.COLUMNS, *cfg.group_by}
+    if cfg.sort not in allowed_sort:
+        raise ConfigError(
+            f"sort={cfg.sort!r} is unknown: allowed {', '.join(sorted(allowed_sort))}"
+        )
     records, skipped = collect(cfg.runs)
     if not records and not skipped:
         raise ConfigError(f"runs={cfg.runs}: no run folder (no metrics.json) under these paths")

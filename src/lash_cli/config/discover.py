@@ -1,0 +1,82 @@
+"""`lash discover`: the ``explorer`` group, the ``skills`` section and the command itself
+(conf/discover.yaml)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Annotated
+
+from lash_cli.config import Section, at_least, one_of, unit
+from lash_cli.config.agent import DQNConfig
+from lash_cli.config.env import EnvConfig
+from lash_cli.config.laplacian import LaplacianConfig
+from lash_cli.core.errors import ConfigError
+
+EXPLORERS = ("frontier", "greedy", "novelty", "random")
+SKILL_LEARNERS = ("planned", "dqn")
+SKILL_MEMORIES = ("run", "level")
+SKILL_NETWORKS = ("multihead", "separate")
+
+
+@dataclass(frozen=True)
+class ExplorerConfig(Section):
+    GROUP = "explorer"
+
+    name: Annotated[str, one_of(*EXPLORERS)]
+    epsilon: Annotated[float | None, unit()]
+
+    def check(self, prefix: str) -> None:
+        if self.name == "greedy" and self.epsilon is None:
+            raise ConfigError(f"{prefix}.epsilon is missing: explorer=greedy needs it")
+
+
+@dataclass(frozen=True)
+class SkillsConfig(Section):
+    steps: Annotated[int, at_least(0)]
+    network: Annotated[str, one_of(*SKILL_NETWORKS)]
+    explore_mix: Annotated[float, unit()]
+    epsilon_start: Annotated[float, unit()]
+    epsilon_end: Annotated[float, unit()]
+    epsilon_fraction: Annotated[float, unit()]
+    learner: Annotated[str, one_of(*SKILL_LEARNERS)]
+    replans: Annotated[int, at_least(1)]
+    fit_steps: Annotated[int, at_least(0)]
+    memory: Annotated[str, one_of(*SKILL_MEMORIES)]
+
+    @classmethod
+    def of(cls, option: str = "discover", **overrides: object) -> SkillsConfig:
+        from lash_cli.config import defaults
+
+        return cls.parse({**defaults(option, "skills"), **overrides}, "skills")
+
+
+@dataclass(frozen=True)
+class DiscoverConfig(Section):
+    command: str
+    env: EnvConfig
+    laplacian: LaplacianConfig
+    explorer: ExplorerConfig
+    agent: DQNConfig
+    skills: SkillsConfig
+    seed: int
+    levels: Annotated[int, at_least(1)]
+    skills_per_level: Annotated[int, at_least(1)]
+    option_length: Annotated[int, at_least(1)]
+    explore_steps: Annotated[int, at_least(0)]
+    max_node_steps: Annotated[int, at_least(2)]
+    max_correlation: Annotated[float, unit()]
+    trajectory_capacity: Annotated[int, at_least(2)]
+    eval_starts: Annotated[int, at_least(0)]
+    torch_threads: Annotated[int, at_least(1)]
+    progress: bool
+    resume: bool
+    budget: int | None  # an experiment preset's task budget, for solve and baseline; unused here
+
+    def check(self, prefix: str) -> None:
+        d = self.laplacian.d
+        if self.skills_per_level > 2 * (d - 1):
+            raise ConfigError(
+                f"skills_per_level={self.skills_per_level} is invalid: must be in "
+                f"1..{2 * (d - 1)} (2 signs × the d-1={d - 1} non-constant eigenvectors of "
+                f"laplacian.d={d})"
+            )

@@ -1,0 +1,98 @@
+"""`lash solve` and `lash baseline`: the ``solve`` section, and the validated task run both
+commands hand to the task loop (conf/solve.yaml, conf/baseline.yaml)."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any
+
+from lash_cli.config import Section, at_least, one_of
+from lash_cli.config.agent import DQNConfig, TrainConfig
+from lash_cli.config.baseline import BaselineConfig, DCEOConfig, RNDConfig
+from lash_cli.config.env import EnvConfig
+
+ACTION_SETS = ("augmented", "options", "primitives")
+MODES = ("dqn", "random_walk")
+
+
+@dataclass(frozen=True)
+class SolveConfig(Section):
+    actions: Annotated[str, one_of(*ACTION_SETS)]
+    mode: Annotated[str, one_of(*MODES)]
+    levels: Annotated[int | None, at_least(1)]
+
+
+@dataclass(frozen=True)
+class TaskCommand(Section):
+    """The keys solve and baseline share."""
+
+    command: str
+    env: EnvConfig
+    agent: DQNConfig
+    train: TrainConfig
+    seed: int
+    budget: Annotated[int, at_least(1)]
+    torch_threads: Annotated[int, at_least(1)]
+    progress: bool
+    resume: bool
+
+
+@dataclass(frozen=True)
+class SolveCommand(TaskCommand):
+    dag: str
+    runs_root: str
+    solve: SolveConfig
+
+
+@dataclass(frozen=True)
+class BaselineCommand(TaskCommand):
+    baseline: BaselineConfig
+
+
+@dataclass(frozen=True)
+class TaskRunConfig:
+    """A validated solve or baseline run, as the task loop needs it."""
+
+    command: str
+    method: str
+    env: EnvConfig
+    agent: DQNConfig
+    train: TrainConfig
+    seed: int
+    budget: int
+    resume: bool
+    actions: str = "primitives"
+    dag_spec: str | None = None
+    runs_root: Path = Path("outputs")
+    dag: Path | None = None
+    dag_levels: int | None = None
+    rnd: RNDConfig | None = None
+    dceo: DCEOConfig | None = None
+
+    @classmethod
+    def from_mapping(cls, m: Mapping[str, Any]) -> TaskRunConfig:
+        """Check every key; the DAG itself is located and checked by ``tasks.locate_dag``."""
+        if m.get("command") == "baseline":
+            b = BaselineCommand.parse(m)
+            kind = b.baseline
+            return cls(method=kind.name, rnd=kind.rnd, dceo=kind.dceo, **_common(b))
+        s = SolveCommand.parse(m)
+        return cls(
+            method="lash" if s.solve.mode == "dqn" else "lash_random_walk",
+            actions=s.solve.actions,
+            dag_spec=s.dag,
+            runs_root=Path(s.runs_root),
+            dag_levels=s.solve.levels,
+            **_common(s),
+        )
+
+    def replace(self, **changes: Any) -> TaskRunConfig:
+        return dataclasses.replace(self, **changes)
+
+
+def _common(c: TaskCommand) -> dict[str, Any]:
+    keys = ("command", "env", "agent", "train", "seed", "budget", "resume")
+    return {k: getattr(c, k) for k in keys}

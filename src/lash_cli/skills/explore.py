@@ -1,0 +1,141 @@
+"""Explorers choose which DAG node to run next when gathering reward-free experience.
+
+``greedy`` is the paper's Alg. 2: run the skill whose value ``max_a Q(s, a)`` is highest, with
+probability ε a uniformly random node instead. ``random`` picks a node uniformly. With only
+primitives in the DAG both are the uniform random walk. ``novelty`` counts: it runs a node
+never run from the current state, else the node whose observed outcome state has been reached
+least often. ``frontier`` (the default) plans: it runs a node never run from here, else heads
+for the nearest state that has one. Both read the run's :class:`OutcomeModel`, so they
+remember across levels (docs/RESULTS.md compares all four)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from lash_cli.config.discover import ExplorerConfig
+from lash_cli.skills.dag import SkillDAG
+from lash_cli.skills.execute import Walker
+from lash_cli.skills.model import OutcomeModel, value_iteration
+
+
+class Explorer(Protocol):
+    def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int: ...
+
+
+@dataclass
+class RandomExplorer:
+    def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int:
+        return int(rng.integers(dag.n_nodes))
+
+
+@dataclass
+class GreedyExplorer:
+    epsilon: float
+
+    def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int:
+        if not dag.skills or rng.random() < self.epsilon:
+            return int(rng.integers(dag.n_nodes))
+        values = dag.skill_values(obs)
+        best = np.flatnonzero(values == values.max())
+        return dag.skills[int(rng.choice(best))].node
+
+
+class NoveltyExplorer:
+    """Count-based exploration over DAG nodes in a deterministic world: at state ``s`` run a
+    node never run from ``s``, else the node whose observed outcome ``s'`` has the fewest
+    visits (ties at random)."""
+
+    def __init__(self, model: OutcomeModel) -> None:
+        self.model = model
+
+    def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int:
+        state = self.model.get(obs)
+        if state is None:
+            return int(rng.integers(dag.n_nodes))
+        nxt, _ = self.model.tables(dag.n_nodes)
+        row = nxt[state]
+        score = np.where(row < 0, -1, self.model.visits()[np.maximum(row, 0)])
+        return int(rng.choice(np.flatnonzero(score == score.min())))
+
+
+class FrontierExplorer:
+    """Directed exploration on the model of what ran: at a state with a node never run from
+    it, run one of those; elsewhere head for the nearest such (state, node) pair by value
+    iteration on the observed outcomes (an untried pair is worth 1, ``GAMMA`` per primitive
+    step), replanned whenever the model learned a new pair."""
+
+    GAMMA = 0.95
+    HORIZON = 100  # value-iteration sweeps: farther pairs are worth < GAMMA**HORIZON anyway
+
+    def __init__(self, model: OutcomeModel) -> None:
+        self.model = model
+        self.q: np.ndarray | None = None
+        self._planned_for: tuple[int, int, int] | None = None  # (pairs, states, nodes)
+
+    def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int:
+        state = self.model.get(obs)
+        if state is None:
+            return int(rng.integers(dag.n_nodes))
+        nxt, steps = self.model.tables(dag.n_nodes)
+        untried = np.flatnonzero(nxt[state] < 0)
+        if len(untried):
+            return int(rng.choice(untried))
+        now = (self.model.pairs, self.model.n_states, dag.n_nodes)
+        if self.q is None or self._planned_for != now:
+            q, _ = value_iteration(
+                nxt, steps, self.GAMMA, unknown=1.0, tol=0.0, max_iterations=self.HORIZON
+            )
+            self.q, self._planned_for = q[0], now
+        row = self.q[state]
+        return int(rng.choice(np.flatnonzero(row >= row.max() - 1e-12)))
+
+
+def make_explorer(cfg: ExplorerConfig, model: OutcomeModel) -> Explorer:
+    if cfg.name == "greedy":
+        assert cfg.epsilon is not None
+        return GreedyExplorer(epsilon=cfg.epsilon)
+    if cfg.name == "novelty":
+        return NoveltyExplorer(model)
+    if cfg.name == "frontier":
+        return FrontierExplorer(model)
+    return RandomExplorer()
+
+
+def explore(
+    walker: Walker,
+    explorer: Explorer,
+    steps: int,
+    rng: np.random.Generator,
+    progress: Callable[[int], None] | None = None,
+) -> int:
+    """Run nodes chosen by ``explorer`` for at least ``steps`` primitive steps; returns steps."""
+    start = walker.env_steps
+    while walker.env_steps - start < steps:
+        before = walker.env_steps
+        walker.run(explorer.select(walker.obs, walker.dag, rng))
+        if progress is not None:
+            progress(walker.env_steps - before)
+    walker.flush()
+    return walker.env_steps - start
+
+
+def coverage(walker: Walker, since_episode: int = 0) -> dict[str, int]:
+    """States covered and visits since ``walker.visits`` was last cleared; for DoorKey also the
+    number of episodes (since ``since_episode``) in which the key was held / the door open."""
+    maxima = walker.episode_maxima[since_episode:]
+    out = {
+        "states_covered": len(walker.visits),
+        "visits": int(sum(walker.visits.values())),
+        "episodes": len(maxima),
+    }
+    fields = walker.dag.state_fields
+    for name in ("has_key", "door_open"):
+        if name in fields:
+            i = fields.index(name)
+            out[f"episodes_{name}"] = sum(1 for m in maxima if m[i])
+            out[f"visits_{name}"] = int(sum(c for s, c in walker.visits.items() if s[i]))
+    return out

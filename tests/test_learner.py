@@ -1,0 +1,136 @@
+"""The one off-policy learner: exact SMDP values, its schedule, relabel hooks, priorities,
+logging and checkpoint."""
+
+import numpy as np
+import pytest
+
+from lash_cli.agents.learner import Critic, Head, LinearSchedule, OffPolicyLearner, make_replay
+from lash_cli.buffers import PrioritizedReplayBuffer, ReplayBuffer
+from lash_cli.config.agent import DQNConfig
+from lash_cli.core.errors import ConfigError
+from lash_cli.core.spaces import ObsSpec
+
+GAMMA = 0.9
+S3 = ObsSpec.vector(3)
+
+
+def chain_buffer() -> ReplayBuffer:
+    """s0 --a0 (1 step, r=1)--> s1;  s0 --a1 (3 steps, r=.5)--> s2;  s1 ends (r=0);
+    s2 --a0--> end with r=2, --a1--> end with r=0. Head 1 has every reward negated."""
+    eye = np.eye(3, dtype=np.float32)
+    buf = ReplayBuffer(64, obs_dim=3, n_heads=2)
+    rows = [
+        (0, 0, 1.0, 1, False, 1),
+        (0, 1, 0.5, 2, False, 3),
+        (1, 0, 0.0, 1, True, 1),
+        (1, 1, 0.0, 1, True, 1),
+        (2, 0, 2.0, 2, True, 1),
+        (2, 1, 0.0, 2, True, 1),
+    ]
+    for s, a, r, s2, done, k in rows:
+        buf.add(eye[s], a, np.array([r, -r]), eye[s2], done, k)
+    return buf
+
+
+def test_double_dqn_learns_exact_smdp_values_for_every_head():
+    cfg = DQNConfig.of("dqn", hidden=[32], lr=3e-3, gamma=GAMMA, batch_size=32, target_update=50)
+    critic = Critic(S3, 2, 2, cfg, seed=0)
+    buf = chain_buffer()
+    rng = np.random.default_rng(0)
+    for _ in range(3000):
+        batch = buf.sample(32, rng)
+        critic.update(batch, batch.reward)
+    q = critic.q_values(np.eye(3, dtype=np.float32))
+    expected_head0 = np.array([[1.0, 0.5 + GAMMA**3 * 2.0], [0.0, 0.0], [2.0, 0.0]])
+    expected_head1 = np.array([[-1.0, -0.5 + GAMMA**3 * 0.0], [0.0, 0.0], [-2.0, 0.0]])
+    np.testing.assert_allclose(q[:, 0], expected_head0, atol=0.05)
+    np.testing.assert_allclose(q[:, 1], expected_head1, atol=0.05)
+
+
+class Constant:
+    """A relabel hook that pays every decision ``value`` and counts what it saw."""
+
+    def __init__(self, value: float) -> None:
+        self.value, self.seen, self.stats = value, 0, {"losses/constant": value}
+
+    def observe(self, next_obs):
+        self.seen += 1
+
+    def rewards(self, batch):
+        return np.full((len(batch.obs), 1), self.value, np.float32)
+
+    def state_dict(self):
+        return {"seen": self.seen}
+
+    def load_state_dict(self, state):
+        self.seen = state["seen"]
+
+
+def learner(cfg, relabel, horizon=100, log=None, seed=0):
+    critic = Critic(S3, 2, 1, cfg, seed)
+    return OffPolicyLearner(
+        {"main": Head(critic, relabel)},
+        make_replay(cfg, 3),
+        cfg,
+        LinearSchedule(1.0, 0.0, 50),
+        horizon,
+        np.random.default_rng(seed),
+        log,
+    )
+
+
+def feed(agent, n, start=0):
+    eye = np.eye(3, dtype=np.float32)
+    for i in range(start, start + n):
+        agent.observe(eye[i % 3], i % 2, 0.0, eye[(i + 1) % 3], i % 3 == 2, 1, i)
+
+
+def test_schedule_relabel_priorities_and_log_cadence():
+    cfg = DQNConfig.of("dqn", hidden=[16], batch_size=8, learning_starts=20, train_freq=4)
+    cfg = cfg.replace(log_every=3, lr=3e-3)
+    logged = []
+    hook = Constant(5.0)
+    agent = learner(cfg, hook, horizon=100, log=lambda t, v, s: logged.append((t, s)))
+    feed(agent, 19)
+    assert agent.updates == 0 and hook.seen == 19  # nothing before learning_starts
+    feed(agent, 21, start=19)  # decisions 20..40: an update at 20, 24, ..., 40
+    assert agent.updates == 6 and agent.critic.updates == 6
+    assert isinstance(agent.replay, PrioritizedReplayBuffer)
+    assert agent.replay.beta == pytest.approx(cfg.per_beta + 39 / 100 * (1 - cfg.per_beta))
+    assert agent.replay.max_priority > 1.0  # TD errors of reward 5 set the priorities
+    # every 3rd update is logged (the 1st, 4th), with the hook's own stats and ε
+    steps = sorted({s for _, s in logged})
+    assert steps == [19, 31] and ("losses/constant", 19) in logged
+    assert ("charts/epsilon", 31) in logged and ("losses/td_loss", 31) in logged
+    # the Q values follow the relabelled reward (5 a decision), not the stored 0
+    for _ in range(500):
+        agent.learn(99)
+    assert agent.critic.q_values(np.eye(3, dtype=np.float32)).min() > 4.5
+
+
+def test_a_restored_learner_continues_exactly():
+    cfg = DQNConfig.of("dqn", hidden=[16], batch_size=8, learning_starts=8, train_freq=2)
+    a, b = learner(cfg, Constant(1.0)), learner(cfg, Constant(1.0), seed=1)
+    feed(a, 30)
+    b.load_state_dict(a.state_dict())
+    b.rng.bit_generator.state = a.rng.bit_generator.state
+    feed(a, 20, start=30)
+    feed(b, 20, start=30)
+    eye = np.eye(3, dtype=np.float32)
+    np.testing.assert_array_equal(a.critic.q_values(eye), b.critic.q_values(eye))
+    assert a.heads["main"].relabel.seen == b.heads["main"].relabel.seen == 50
+
+
+def test_schedules():
+    eps = LinearSchedule(1.0, 0.05, 0.5 * 1000)
+    assert eps(0) == 1.0 and eps(250) == pytest.approx(0.525) and eps(10**6) == pytest.approx(0.05)
+
+
+def test_config_errors_are_one_line_and_name_the_key():
+    with pytest.raises(ConfigError, match=r"agent\.gamma=1\.5") as e:
+        DQNConfig.of("dqn", gamma=1.5)
+    assert "\n" not in str(e.value)
+    with pytest.raises(ConfigError, match=r"agent\.bogus"):
+        DQNConfig.of("dqn", bogus=1)
+    with pytest.raises(ConfigError, match=r"agent\.buffer_size=8 is invalid: must be >= batch"):
+        DQNConfig.of("dqn", buffer_size=8)
