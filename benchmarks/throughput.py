@@ -11,11 +11,16 @@ env and "rest" shares are upper bounds. Discover's phases are timed from its met
 
     python benchmarks/throughput.py                   # DoorKey-16, 100-step episodes, 20k budget
     python benchmarks/throughput.py --budget 100000 --commands dqn rnd
+    python benchmarks/throughput.py --lash ../old/.venv/bin/lash .venv/bin/lash --no-profile
+
+With several ``--lash`` executables (say, the previous commit's install and this one) every
+command runs with each in turn, side by side on the same machine, and the table has a row each.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import pstats
@@ -26,21 +31,22 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from rich.console import Console
 from rich.table import Table
 
 PARTS: dict[str, list[tuple[str, str]]] = {
     "env": [("envs/minigrid_env.py", "step"), ("envs/minigrid_env.py", "reset")],
     "learning": [
-        ("agents/dqn.py", "update"),
+        ("agents/learner.py", "update"),
         ("laplacian/trainer.py", "step"),
-        ("agents/rnd.py", "reward"),
+        ("agents/rnd.py", "rewards"),
         ("agents/rnd.py", "observe"),
         ("skills/planner.py", "plan"),
         ("skills/planner.py", "fit_network"),
     ],
     "acting": [
-        ("agents/dqn.py", "q_values"),
+        ("agents/learner.py", "q_values"),
         ("skills/dag.py", "greedy_action"),
     ],
     "report": [  # final evaluation, skill stats, figures and CSVs
@@ -70,9 +76,12 @@ def lash_args(name: str, preset: list[str], budget: int, dag: Path | None) -> li
     return ["baseline", *preset, f"baseline={name}", f"budget={budget}"]
 
 
-def run(args: list[str], folder: Path, profile: Path | None = None) -> tuple[float, float]:
-    """Runs ``lash ARGS`` into ``folder``; returns (wall seconds, peak RSS MiB of that child)."""
-    lash = str(Path(sys.executable).with_name("lash"))
+def run(
+    lash: str, args: list[str], folder: Path, profile: Path | None = None
+) -> tuple[float, float, float]:
+    """Runs ``lash ARGS`` into ``folder``; returns wall seconds, peak RSS MiB and CPU seconds
+    (user + system) of that child. On a shared machine the CPU time varies far less than the
+    wall time."""
     prefix = [sys.executable, "-m", "cProfile", "-o", str(profile)] if profile else []
     cmd = [*prefix, lash, *args, "progress=false", f"hydra.run.dir={folder}"]
     t0 = time.time()
@@ -81,8 +90,8 @@ def run(args: list[str], folder: Path, profile: Path | None = None) -> tuple[flo
     proc.returncode = os.waitstatus_to_exitcode(status)
     err = proc.stderr.read() if proc.stderr else ""
     if proc.returncode != 0:
-        sys.exit(f"lash {' '.join(args)} failed:\n{err}")
-    return time.time() - t0, usage.ru_maxrss / 1024
+        sys.exit(f"{lash} {' '.join(args)} failed:\n{err}")
+    return time.time() - t0, usage.ru_maxrss / 1024, usage.ru_utime + usage.ru_stime
 
 
 def shares(profile: Path, command: str) -> dict[str, float]:
@@ -123,26 +132,39 @@ def main() -> None:
         help="discover, solve (needs discover first), random, dqn, rnd, dceo",
     )
     p.add_argument(
+        "--lash",
+        nargs="*",
+        default=[str(Path(sys.executable).with_name("lash"))],
+        help="lash executables to compare, each command run with each in turn",
+    )
+    p.add_argument("--no-profile", action="store_true", help="only env steps/s and memory")
+    p.add_argument("--repeat", type=int, default=1, help="runs of each; the table shows medians")
+    p.add_argument(
         "--out", type=Path, default=Path(__file__).parent / "results" / "throughput.json"
     )
     args = p.parse_args()
     rows: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory() as tmp:
-        root = Path(tmp)
-        for name in args.commands:
+        runs = itertools.product(range(args.repeat), args.commands, enumerate(args.lash))
+        for rep, name, (i, lash) in runs:
+            root = Path(tmp) / f"{i}_{rep}"
             if name == "solve" and not (root / "discover" / "dag").is_dir():
                 sys.exit("solve needs a DAG: list discover before solve in --commands")
             cli = lash_args(name, args.preset, args.budget, root / "discover" / "dag")
-            wall, peak = run(cli, root / name)
+            wall, peak, cpu = run(lash, cli, root / name)
             metrics = json.loads((root / name / "metrics.json").read_text())
-            run(cli, root / f"{name}_profiled", profile=root / f"{name}.prof")
+            if not args.no_profile:
+                run(lash, cli, root / f"{name}_profiled", profile=root / f"{name}.prof")
             row: dict[str, Any] = {
                 "command": name,
+                "lash": lash,
+                "repeat": rep,
                 "args": cli,
                 "wall_seconds": wall,
+                "cpu_seconds": cpu,
                 "peak_rss_mib": peak,
                 "env_steps": metrics.get("env_steps"),
-                "shares": shares(root / f"{name}.prof", name),
+                "shares": {} if args.no_profile else shares(root / f"{name}.prof", name),
             }
             if name == "discover":
                 phases: dict[str, float] = {}
@@ -154,24 +176,35 @@ def main() -> None:
             else:
                 row["sps"] = metrics["sps"]
             rows.append(row)
-            print(f"{name}: {row['sps']:.0f} env steps/s, {wall:.1f} s, {peak:.0f} MiB", flush=True)
+            print(
+                f"{name} ({lash}): {row['sps']:.0f} env steps/s, {wall:.1f} s, {peak:.0f} MiB",
+                flush=True,
+            )
 
-    table = Table(title=f"{' '.join(args.preset)}; tasks {args.budget:,} env steps")
-    cols = ["command", "env steps/s", "wall", "peak RSS", *PARTS, "rest"]
+    table = Table(title=f"{' '.join(args.preset)}; tasks {args.budget:,} env steps; medians")
+    several = len(args.lash) > 1
+    parts = [] if args.no_profile else [*PARTS, "rest"]
+    cols = ["command", *(["lash"] if several else []), "env steps/s", "wall", "CPU", "peak RSS"]
+    cols += parts
     for col in cols:
         table.add_column(col, justify="right")
-    for r in rows:
-        s = r["shares"]
+    for name, lash in itertools.product(args.commands, args.lash):
+        same = [r for r in rows if r["command"] == name and r["lash"] == lash]
+        r = same[0]
+        keys = ("sps", "wall_seconds", "cpu_seconds")
+        median = {k: float(np.median([x[k] for x in same])) for k in keys}
         table.add_row(
-            r["command"],
-            f"{r['sps']:,.0f}",
-            f"{r['wall_seconds']:.1f} s",
-            f"{r['peak_rss_mib']:.0f} MiB",
-            *(f"{100 * s[k]:.0f} %" for k in (*PARTS, "rest")),
+            name,
+            *([lash] if several else []),
+            f"{median['sps']:,.0f}" + (f" ({len(same)} runs)" if len(same) > 1 else ""),
+            f"{median['wall_seconds']:.1f} s",
+            f"{median['cpu_seconds']:.1f} s",
+            f"{max(x['peak_rss_mib'] for x in same):.0f} MiB",
+            *(f"{100 * r['shares'][k]:.0f} %" for k in parts),
         )
     Console().print(table)
     for r in rows:
-        if "phase_seconds" in r:
+        if "phase_seconds" in r and r["repeat"] == 0:
             ph = r["phase_seconds"]
             print(
                 "discover phases (all levels): "

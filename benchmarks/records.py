@@ -1,0 +1,72 @@
+"""The per-run records behind a published table: one CSV row per finished task run.
+
+Reads every metrics.json under the given folders (solve and baseline runs) and writes the fields
+a success table is made of, small enough to commit beside the table; `lash evaluate` on the run
+folders gives the same table.
+
+    python benchmarks/records.py outputs/redesign --out benchmarks/results/redesign_doorkey16.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+from pathlib import Path
+
+FIELDS = (
+    "path",
+    "command",
+    "method",
+    "levels",
+    "actions",
+    "env",
+    "size",
+    "layout_seed",
+    "max_steps",
+    "task",
+    "seed",
+    "budget",
+    "success",
+    "first_success_step",
+    "pretrain_env_steps",
+    "final_success_rate",
+    "final_mean_return",
+)
+
+
+def record(path: Path, root: Path) -> dict | None:
+    m = json.loads(path.read_text())
+    if m.get("status") != "complete" or m.get("command") not in ("solve", "baseline"):
+        return None
+    env = m["env"]
+    return {
+        "path": str(path.parent.relative_to(root)),
+        **{k: m.get(k) for k in ("command", "method", "levels", "actions", "seed", "budget")},
+        "env": env["name"],
+        **{k: env[k] for k in ("size", "layout_seed", "max_steps", "task")},
+        **{k: m[k] for k in FIELDS[12:]},
+    }
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("roots", nargs="+", type=Path)
+    p.add_argument("--out", type=Path, required=True)
+    args = p.parse_args()
+    rows = []
+    for root in args.roots:
+        for path in sorted(root.rglob("metrics.json")):
+            row = record(path, root)
+            if row is not None:
+                rows.append(row)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    with args.out.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=FIELDS, lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+    print(f"wrote {len(rows)} runs to {args.out}")
+
+
+if __name__ == "__main__":
+    main()
