@@ -168,6 +168,26 @@ def test_frontier_explorer_plans_its_way_to_the_nearest_untried_node():
     assert {fr.select(c, dag, np.random.default_rng(i)) for i in range(50)} == set(range(2, n))
 
 
+def test_explorers_aim_at_what_exploration_has_not_run_the_planner_sees_everything():
+    dag = small_dag(levels=1)
+    n = dag.n_nodes
+    a, b = (np.array(v, np.float32) for v in ([0, 0], [1, 0]))
+    model = OutcomeModel(2)
+    for node in range(n - 1):
+        model.add(a, node, b, 1)
+    model.exploring = False  # skill learning runs the last node from a, and everything from b
+    model.add(a, n - 1, b, 1)
+    for node in range(n):
+        model.add(b, node, a, 1)
+    assert model.get(b, explored=True) is not None  # b was reached while exploring
+    assert (model.tables(n)[0] >= 0).all() and model.pairs == 2 * n
+    explored, _ = model.tables(n, explored=True)
+    assert explored[0].tolist() == [1] * (n - 1) + [-1] and (explored[1] == -1).all()
+    for explorer in (FrontierExplorer(model), NoveltyExplorer(model)):
+        assert {explorer.select(a, dag, np.random.default_rng(i)) for i in range(20)} == {n - 1}
+    assert model.visits().tolist() == [0, n - 1]  # arrivals while exploring only
+
+
 def test_novelty_and_frontier_explorers_cover_more_of_doorkey_than_the_random_walk():
     cfg = EnvConfig.of("doorkey", size=16, max_steps=100, task="open_door")
     for seed in (0, 1):

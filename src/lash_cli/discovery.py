@@ -141,10 +141,11 @@ class Discovery:
         walker = self.walker
         walker.visits.clear()
         first_episode = len(walker.episode_maxima)
-        self.model.level = level
+        self.model.level, self.model.exploring = level, True
         title = f"level {level}/{self.cfg.levels} explore"
         with self.run.phase(title, self.cfg.explore_steps) as advance:
             explore(walker, self.explorer, self.cfg.explore_steps, self.rng, advance)
+        self.model.exploring = False  # what follows is skill learning
         return coverage(walker, since_episode=first_episode)
 
     def fit_laplacian(self, level: int) -> tuple[Encoder, dict[str, dict[str, float]]]:

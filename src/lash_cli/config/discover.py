@@ -13,6 +13,7 @@ from lash_cli.config.laplacian import LaplacianConfig
 from lash_cli.core.errors import ConfigError
 
 EXPLORERS = ("frontier", "greedy", "novelty", "random")
+EXPLORER_MEMORIES = ("exploration", "run")
 SKILL_LEARNERS = ("planned", "dqn")
 SKILL_MEMORIES = ("run", "level")
 SKILL_NETWORKS = ("multihead", "separate")
@@ -24,10 +25,13 @@ class ExplorerConfig(Section):
 
     name: Annotated[str, one_of(*EXPLORERS)]
     epsilon: Annotated[float | None, unit()]
+    memory: Annotated[str | None, one_of(*EXPLORER_MEMORIES)]
 
     def check(self, prefix: str) -> None:
         if self.name == "greedy" and self.epsilon is None:
             raise ConfigError(f"{prefix}.epsilon is missing: explorer=greedy needs it")
+        if self.name in ("frontier", "novelty") and self.memory is None:
+            raise ConfigError(f"{prefix}.memory is missing: explorer={self.name} needs it")
 
 
 @dataclass(frozen=True)

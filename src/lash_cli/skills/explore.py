@@ -5,8 +5,8 @@ probability ε a uniformly random node instead. ``random`` picks a node uniforml
 primitives in the DAG both are the uniform random walk. ``novelty`` counts: it runs a node
 never run from the current state, else the node whose observed outcome state has been reached
 least often. ``frontier`` (the default) plans: it runs a node never run from here, else heads
-for the nearest state that has one. Both read the run's :class:`OutcomeModel`, so they
-remember across levels (docs/RESULTS.md compares all four)."""
+for the nearest state that has one. Both read what the run's :class:`OutcomeModel` saw while
+exploring, so they remember across levels (docs/RESULTS.md compares all four)."""
 
 from __future__ import annotations
 
@@ -47,16 +47,17 @@ class GreedyExplorer:
 class NoveltyExplorer:
     """Count-based exploration over DAG nodes in a deterministic world: at state ``s`` run a
     node never run from ``s``, else the node whose observed outcome ``s'`` has the fewest
-    visits (ties at random)."""
+    visits while exploring (ties at random). ``explored``: "never run" means never run while
+    exploring (``explorer.memory=exploration``), else never run at all (``run``)."""
 
-    def __init__(self, model: OutcomeModel) -> None:
-        self.model = model
+    def __init__(self, model: OutcomeModel, explored: bool = True) -> None:
+        self.model, self.explored = model, explored
 
     def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int:
-        state = self.model.get(obs)
+        state = self.model.get(obs, explored=self.explored)
         if state is None:
             return int(rng.integers(dag.n_nodes))
-        nxt, _ = self.model.tables(dag.n_nodes)
+        nxt, _ = self.model.tables(dag.n_nodes, explored=self.explored)
         row = nxt[state]
         score = np.where(row < 0, -1, self.model.visits()[np.maximum(row, 0)])
         return int(rng.choice(np.flatnonzero(score == score.min())))
@@ -66,26 +67,28 @@ class FrontierExplorer:
     """Directed exploration on the model of what ran: at a state with a node never run from
     it, run one of those; elsewhere head for the nearest such (state, node) pair by value
     iteration on the observed outcomes (an untried pair is worth 1, ``GAMMA`` per primitive
-    step), replanned whenever the model learned a new pair."""
+    step), replanned whenever the model learned a new pair. ``explored`` as for
+    :class:`NoveltyExplorer`."""
 
     GAMMA = 0.95
     HORIZON = 100  # value-iteration sweeps: farther pairs are worth < GAMMA**HORIZON anyway
 
-    def __init__(self, model: OutcomeModel) -> None:
-        self.model = model
+    def __init__(self, model: OutcomeModel, explored: bool = True) -> None:
+        self.model, self.explored = model, explored
         self.q: np.ndarray | None = None
-        self._planned_for: tuple[int, int, int] | None = None  # (pairs, states, nodes)
+        self._planned_for: tuple[int, int] | None = None  # (pairs known, nodes)
 
     def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int:
-        state = self.model.get(obs)
+        state = self.model.get(obs, explored=self.explored)
         if state is None:
             return int(rng.integers(dag.n_nodes))
-        nxt, steps = self.model.tables(dag.n_nodes)
+        nxt, steps = self.model.tables(dag.n_nodes, explored=self.explored)
         untried = np.flatnonzero(nxt[state] < 0)
         if len(untried):
             return int(rng.choice(untried))
-        now = (self.model.pairs, self.model.n_states, dag.n_nodes)
-        if self.q is None or self._planned_for != now:
+        pairs = self.model.explored_pairs if self.explored else self.model.pairs
+        now = (pairs, dag.n_nodes)
+        if self.q is None or self._planned_for != now or state >= len(self.q):
             q, _ = value_iteration(
                 nxt, steps, self.GAMMA, unknown=1.0, tol=0.0, max_iterations=self.HORIZON
             )
@@ -98,10 +101,11 @@ def make_explorer(cfg: ExplorerConfig, model: OutcomeModel) -> Explorer:
     if cfg.name == "greedy":
         assert cfg.epsilon is not None
         return GreedyExplorer(epsilon=cfg.epsilon)
+    explored = cfg.memory == "exploration"
     if cfg.name == "novelty":
-        return NoveltyExplorer(model)
+        return NoveltyExplorer(model, explored)
     if cfg.name == "frontier":
-        return FrontierExplorer(model)
+        return FrontierExplorer(model, explored)
     return RandomExplorer()
 
 

@@ -3,10 +3,17 @@
 The worlds are deterministic and nodes are frozen once their level is done, so one observed
 execution of node ``n`` from state ``s`` is its outcome ``(s', k)`` for good. The model keeps
 exactly what was seen, in dense tables over states (indexed in order of first sight, by
-:func:`~lash_cli.core.spaces.state_key`) and nodes, with how often each state was reached. The
-planned skill learner solves its skills' SMDPs on it, the novelty and frontier explorers read
-it to choose where to go, and a discover checkpoint holds it once. :func:`value_iteration` is
-the one dynamic-programming routine over it."""
+:func:`~lash_cli.core.spaces.state_key`) and nodes, and a discover checkpoint holds it once.
+It answers two questions through one set of tables:
+
+- what the run saw, in every phase (``tables()``): the planned skill learner solves its skills'
+  SMDPs on it (with ``level``: only what that level saw, ``skills.memory=level``);
+- what exploration has covered (``tables(explored=True)``, ``get(explored=True)``, ``visits``):
+  the novelty and frontier explorers aim at the pairs exploration has not run yet. Pairs that
+  only skill learning ran count as untried there (``explorer.memory=run`` counts them too; it
+  measured worse on DoorKey-16, docs/RESULTS.md).
+
+:func:`value_iteration` is the one dynamic-programming routine over it."""
 
 from __future__ import annotations
 
@@ -15,22 +22,32 @@ import numpy as np
 from lash_cli.core.spaces import state_key
 from lash_cli.core.state import State
 
+_TABLES = (("_next", -1), ("_steps", 1), ("_seen_at", 0), ("_explored", 0))
+
 
 class OutcomeModel:
-    """Observed SMDP outcomes ``(s, node) → (s', k)``; ``-1`` marks a pair never run."""
+    """Observed SMDP outcomes ``(s, node) → (s', k)``; ``-1`` marks a pair never run.
+
+    ``level`` and ``exploring`` describe the phase now running; every outcome recorded is
+    stamped with them."""
 
     def __init__(self, obs_dim: int) -> None:
         self.obs_dim = obs_dim
         self.index: dict[bytes, int] = {}
         self.n_states = 0
         self.n_nodes = 0  # columns in use: 1 + the largest node seen
-        self.pairs = 0  # distinct (s, node) pairs seen: grows exactly when the model learns
-        self.level = 0  # stamped on every outcome seen from now on (skills.memory=level)
+        self.pairs = 0  # distinct (s, node) pairs seen
+        self.explored_pairs = 0  # of those, the ones exploration ran: grows when it learns
+        self.level = 0
+        self.exploring = True
         self._obs = np.zeros((0, obs_dim), np.float32)
         self._next = np.full((0, 0), -1, np.int64)
         self._steps = np.ones((0, 0), np.int64)
         self._seen_at = np.zeros((0, 0), np.int64)  # level of each pair's last sighting
-        self._visits = np.zeros(0, np.int64)
+        self._explored = np.zeros((0, 0), np.int64)  # 1 where exploration ran the pair
+        self._known = np.zeros(0, bool)  # the state took part in an exploration decision
+        self._visits = np.zeros(0, np.int64)  # arrivals during exploration
+        self._view: tuple[tuple[int, int, int], np.ndarray] | None = None  # explored tables
 
     def _grow(self, rows: int, cols: int) -> None:
         r, c = self._next.shape
@@ -38,20 +55,21 @@ class OutcomeModel:
             return
         rows = r if rows <= r else max(rows, 2 * r, 64)  # amortised: rows double, columns
         cols = max(cols, c)  # grow by a level's nodes
-        for name, fill in (("_next", -1), ("_steps", 1), ("_seen_at", 0)):
-            old = getattr(self, name)
+        for name, fill in _TABLES:
             new = np.full((rows, cols), fill, np.int64)
-            new[:r, :c] = old
+            new[:r, :c] = getattr(self, name)
             setattr(self, name, new)
-        obs = np.zeros((rows, self.obs_dim), np.float32)
-        obs[:r] = self._obs
-        visits = np.zeros(rows, np.int64)
-        visits[:r] = self._visits
-        self._obs, self._visits = obs, visits
+        for name, shape in (("_obs", (rows, self.obs_dim)), ("_known", rows), ("_visits", rows)):
+            old = getattr(self, name)
+            new = np.zeros(shape, old.dtype)
+            new[:r] = old
+            setattr(self, name, new)
 
-    def get(self, obs: np.ndarray) -> int | None:
-        """The model's index of the state ``obs`` shows, None if never seen."""
-        return self.index.get(state_key(obs))
+    def get(self, obs: np.ndarray, explored: bool = False) -> int | None:
+        """The model's index of the state ``obs`` shows, None if never seen (``explored``:
+        never seen while exploring)."""
+        i = self.index.get(state_key(obs))
+        return None if i is None or (explored and not self._known[i]) else i
 
     def intern(self, obs: np.ndarray) -> int:
         """The model's index of the state ``obs`` shows, added if new."""
@@ -73,7 +91,12 @@ class OutcomeModel:
             self.pairs += 1
         self._next[s, node], self._steps[s, node] = s2, steps
         self._seen_at[s, node] = self.level
-        self._visits[s2] += 1
+        if self.exploring:
+            if not self._explored[s, node]:
+                self.explored_pairs += 1
+                self._explored[s, node] = 1
+            self._known[s] = self._known[s2] = True
+            self._visits[s2] += 1
 
     def next_of(self, state: int, node: int) -> int:
         """The index of the state running ``node`` from ``state`` led to, -1 if never run."""
@@ -90,39 +113,50 @@ class OutcomeModel:
         return self._obs[: self.n_states]
 
     def visits(self) -> np.ndarray:
-        """``(S,)``: completed executions that ended in each state."""
+        """``(S,)``: completed explorations that ended in each state."""
         return self._visits[: self.n_states]
 
-    def tables(self, n_nodes: int, level: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def tables(
+        self, n_nodes: int, level: int | None = None, explored: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
         """``(next (S, N), steps (S, N))`` over nodes ``0..n_nodes-1``, with ``-1`` where the
-        pair was never run (or, given ``level``, not run during that level)."""
+        pair was never run (given ``level``: not run during that level; ``explored``: not
+        run while exploring)."""
         self._grow(self.n_states, n_nodes)
-        nxt = self._next[: self.n_states, :n_nodes]
+        s = self.n_states
+        nxt = self._next[:s, :n_nodes]
+        if explored:
+            key = (self.explored_pairs, s, n_nodes)  # explorers ask at every step: keep it
+            if self._view is None or self._view[0] != key:
+                self._view = key, np.where(self._explored[:s, :n_nodes] == 1, nxt, -1)
+            nxt = self._view[1]
         if level is not None:
-            nxt = np.where(self._seen_at[: self.n_states, :n_nodes] == level, nxt, -1)
-        return nxt, self._steps[: self.n_states, :n_nodes]
+            nxt = np.where(self._seen_at[:s, :n_nodes] == level, nxt, -1)
+        return nxt, self._steps[:s, :n_nodes]
 
     def state_dict(self) -> State:
         s, n = self.n_states, self.n_nodes
         return {
             "obs": self._obs[:s],
-            "next": self._next[:s, :n],
-            "steps": self._steps[:s, :n],
-            "seen_at": self._seen_at[:s, :n],
+            **{name[1:]: getattr(self, name)[:s, :n] for name, _ in _TABLES},
+            "known": self._known[:s],
             "visits": self._visits[:s],
             "level": self.level,
+            "exploring": self.exploring,
         }
 
     def load_state_dict(self, state: State) -> None:
         self._obs = np.array(state["obs"], np.float32)
-        self._next = np.array(state["next"], np.int64)
-        self._steps = np.array(state["steps"], np.int64)
-        self._seen_at = np.array(state["seen_at"], np.int64)
+        for name, _ in _TABLES:
+            setattr(self, name, np.array(state[name[1:]], np.int64))
+        self._known = np.array(state["known"], bool)
         self._visits = np.array(state["visits"], np.int64)
         self.n_states, self.n_nodes = self._next.shape
-        self.level = int(state["level"])
+        self.level, self.exploring = int(state["level"]), bool(state["exploring"])
         self.index = {state_key(o): i for i, o in enumerate(self._obs)}
         self.pairs = int((self._next >= 0).sum())
+        self.explored_pairs = int(self._explored.sum())
+        self._view = None
 
 
 def value_iteration(
