@@ -52,7 +52,7 @@ def collect(env_cfg: EnvConfig, transitions: int, seed: int) -> TrajectoryBuffer
     env = make_env(env_cfg, reward_free=True, seed=seed)
     rng = np.random.default_rng(seed)
     n_actions = int(env.action_space.n)
-    buffer = TrajectoryBuffer(transitions + transitions // 10 + 1000, env.obs_dim)
+    buffer = TrajectoryBuffer(transitions + transitions // 10 + 1000, env.obs_spec)
     done = 0
     first = True
     while done < transitions:
@@ -98,7 +98,7 @@ def run_one(
         clock["paused"] += time.perf_counter() - t0
 
     cfg.log_every = eval_every
-    encoder, stats = train_laplacian(cfg, buffer, seed=seed, checkpoint=checkpoint)
+    encoder, stats = train_laplacian(cfg, buffer, seed=seed, torso="auto", checkpoint=checkpoint)
     final = quality(encoder, obs, laplacian, ks=(4, 8))
     return {
         "config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(cfg).items()},
@@ -116,7 +116,7 @@ def fmt(x: float | None, spec: str = ".3f") -> str:
 
 def print_table(results: list[dict[str, Any]]) -> None:
     header = (
-        f"{'objective':>9} {'d':>2} {'steps':>6} {'train_s':>7} {'ms/step':>7} "
+        f"{'obs':>8} {'objective':>9} {'d':>2} {'steps':>6} {'train_s':>7} {'ms/step':>7} "
         f"{'ov4':>6} {'ov8':>6} {'>=.99 ov4 at':>14} {'>=.95 ov8 at':>14}  groups / cosines"
     )
     print(header)
@@ -133,7 +133,8 @@ def print_table(results: list[dict[str, Any]]) -> None:
         at4 = "-" if hit4["step"] is None else f"{hit4['step']:.0f} ({hit4['seconds']:.1f}s)"
         at8 = "-" if hit8["step"] is None else f"{hit8['step']:.0f} ({hit8['seconds']:.1f}s)"
         print(
-            f"{c['objective']:>9} {c['d']:>2} {c['steps']:>6} {s['train_seconds']:>7.1f} "
+            f"{r.get('obs', 'compact'):>8} {c['objective']:>9} {c['d']:>2} {c['steps']:>6} "
+            f"{s['train_seconds']:>7.1f} "
             f"{1000 * s['seconds_per_step']:>7.2f} {fmt(q.get('overlap_4')):>6} "
             f"{fmt(q.get('overlap_8')):>6} {at4:>14} {at8:>14}  {groups} | cos {cosines}"
         )
@@ -143,6 +144,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--objectives", nargs="+", default=["ggdo", "allo"])
     parser.add_argument("--dims", nargs="+", type=int, default=[4, 8])
+    parser.add_argument(
+        "--obs", nargs="+", default=["compact"], help="env.obs values: compact grid pixels"
+    )
     parser.add_argument("--seeds", nargs="+", type=int, default=[0])
     parser.add_argument("--transitions", type=int, default=200_000)
     parser.add_argument("--episode-length", type=int, default=100)
@@ -159,13 +163,18 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
 
-    env_cfg = EnvConfig.of(
-        "fourrooms",
-        layout_seed=args.layout_seed,
-        random_start=True,
-        max_steps=args.episode_length,
-    )
-    graph = enumerate_states(env_cfg)
+    env_cfgs = {
+        obs: EnvConfig.of(
+            "fourrooms",
+            layout_seed=args.layout_seed,
+            random_start=True,
+            max_steps=args.episode_length,
+            obs=obs,
+        )
+        for obs in args.obs
+    }
+    graph = enumerate_states(env_cfgs[args.obs[0]])
+    assert graph is not None
     laplacian = graph.laplacian()
     eigvals, _ = exact_eigenvectors(laplacian, min(12, graph.n_states))
     print(f"FourRooms layout {args.layout_seed}: {graph.n_states} states")
@@ -175,18 +184,22 @@ def main(argv: list[str] | None = None) -> int:
     overrides = {k: getattr(args, k) for k in OVERRIDABLE if getattr(args, k) is not None}
     results = []
     data_seconds = 0.0
-    for seed in args.seeds:
-        t0 = time.perf_counter()
-        buffer = collect(env_cfg, args.transitions, seed)
-        data_seconds = time.perf_counter() - t0
-        print(f"seed {seed}: {len(buffer)} states collected in {data_seconds:.1f}s")
-        for objective in args.objectives:
-            for d in args.dims:
-                cfg = LaplacianConfig.of(objective, d=d, **overrides)
-                result = run_one(cfg, buffer, graph.obs, laplacian, seed, args.eval_every)
-                result["seed"] = seed
-                results.append(result)
-                print_table([result])
+    for obs, env_cfg in env_cfgs.items():
+        seen = enumerate_states(env_cfg)
+        assert seen is not None and seen.states == graph.states  # one graph, other observations
+        for seed in args.seeds:
+            t0 = time.perf_counter()
+            buffer = collect(env_cfg, args.transitions, seed)
+            data_seconds = time.perf_counter() - t0
+            print(f"{obs}, seed {seed}: {len(buffer)} states collected in {data_seconds:.1f}s")
+            for objective in args.objectives:
+                for d in args.dims:
+                    cfg = LaplacianConfig.of(objective, d=d, **overrides)
+                    result = run_one(cfg, buffer, seen.obs, laplacian, seed, args.eval_every)
+                    result["seed"] = seed
+                    result["obs"] = obs
+                    results.append(result)
+                    print_table([result])
 
     print()
     print_table(results)
@@ -199,6 +212,7 @@ def main(argv: list[str] | None = None) -> int:
             "n_states": graph.n_states,
             "random_start": True,
             "episode_length": args.episode_length,
+            "obs": args.obs,
         },
         "transitions": args.transitions,
         "data_seconds": data_seconds,

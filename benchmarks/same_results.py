@@ -8,6 +8,7 @@ checks the task code alone.
 
     python benchmarks/same_results.py --old ../old-venv/bin/lash --new .venv/bin/lash
     python benchmarks/same_results.py --old A --new B --only baseline_dqn baseline_rnd
+    python benchmarks/same_results.py --old A --new B --allow-added  # new metrics fields
 """
 
 from __future__ import annotations
@@ -62,12 +63,16 @@ def files(folder: Path) -> dict[str, str]:
     return out
 
 
-def first_difference(a: Any, b: Any, where: str = "") -> str | None:
+def first_difference(a: Any, b: Any, where: str = "", added: bool = False) -> str | None:
+    """Where two JSON values first differ; ``added``: a key only the new side has is fine
+    (a new field of metrics.json, not a changed result)."""
     if isinstance(a, dict) and isinstance(b, dict):
         for k in sorted(set(a) | set(b), key=str):
+            if added and k not in a:
+                continue
             if k not in a or k not in b:
                 return f"{where}.{k}: only in {'new' if k in b else 'old'}"
-            found = first_difference(a[k], b[k], f"{where}.{k}")
+            found = first_difference(a[k], b[k], f"{where}.{k}", added)
             if found:
                 return found
         return None
@@ -75,7 +80,7 @@ def first_difference(a: Any, b: Any, where: str = "") -> str | None:
         if len(a) != len(b):
             return f"{where}: {len(a)} vs {len(b)} entries"
         for i, (x, y) in enumerate(zip(a, b, strict=True)):
-            found = first_difference(x, y, f"{where}[{i}]")
+            found = first_difference(x, y, f"{where}[{i}]", added)
             if found:
                 return found
         return None
@@ -101,6 +106,9 @@ def main() -> None:
     p.add_argument("--out", type=Path, default=Path("outputs/same_results"))
     p.add_argument("--only", nargs="*", choices=sorted(COMMANDS), help="a subset of the runs")
     p.add_argument("--fresh-new", action="store_true", help="rerun the new side even if done")
+    p.add_argument(
+        "--allow-added", action="store_true", help="metrics keys only the new side writes are fine"
+    )
     args = p.parse_args()
     names = args.only or list(COMMANDS)
     if any(n.startswith("solve") for n in names) and DOORKEY8_DAG not in names:
@@ -118,7 +126,7 @@ def main() -> None:
         t_new = run(args.new, cmd, new_folder)
         a = json.loads((args.out / "old" / name / "metrics.json").read_text())
         b = json.loads((new_folder / "metrics.json").read_text())
-        diff = first_difference(without_times(a), without_times(b), "metrics")
+        diff = first_difference(without_times(a), without_times(b), "metrics", args.allow_added)
         if diff is None and cmd[0] == "discover":
             diff = first_difference(files(args.out / "old" / name), files(new_folder), "files")
         results.append({"run": name, "args": cmd, "identical": diff is None, "difference": diff})

@@ -46,7 +46,7 @@ def walk(
     seed: int,
 ) -> dict:
     """One walk; the explorer reads a fresh outcome model that hears every decision."""
-    model = OutcomeModel(dag.obs_dim)
+    model = OutcomeModel(dag.spec)
     env = make_env(env_cfg, reward_free=True, seed=seed)
     walker = Walker(env, dag, max_node_steps=1000, on_decision=model.record)
     explorer = make(model)
@@ -65,7 +65,7 @@ def main() -> None:
     dag = load_dag(args.run / "dag")
     spec = dag.env_spec
     env_cfg = EnvConfig.from_spec(spec)
-    primitives = SkillDAG(dag.env_spec, dag.primitive_names, dag.state_fields, dag.obs_dim)
+    primitives = SkillDAG(dag.env_spec, dag.primitive_names, dag.state_fields, dag.spec)
     n = dag.n_levels
     walkers: dict[str, tuple[SkillDAG, Callable[[OutcomeModel], Explorer]]] = {
         "random walk (primitives)": (primitives, lambda m: RandomExplorer()),

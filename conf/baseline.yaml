@@ -2,6 +2,7 @@
 defaults:
   - env: fourrooms
   - agent: dqn
+  - quality: default
   - train: default
   - baseline: dqn          # dqn | rnd | dceo | random
   - hydra: lash

@@ -4,6 +4,7 @@ defaults:
   - laplacian: allo
   - explorer: frontier
   - agent: dqn
+  - quality: default
   - hydra: lash
   - _self_
   - experiment: null       # a benchmark preset: doorkey8, doorkey16_short, doorkey16_goal

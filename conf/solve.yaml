@@ -3,6 +3,7 @@
 defaults:
   - env: fourrooms
   - agent: dqn
+  - quality: default
   - train: default
   - hydra: lash
   - _self_

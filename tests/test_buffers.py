@@ -2,10 +2,11 @@ import numpy as np
 import pytest
 
 from lash_cli.buffers import ReplayBuffer, TrajectoryBuffer
+from lash_cli.core.spaces import ObsSpec
 
 
 def test_replay_ring_keeps_the_newest_transitions():
-    buf = ReplayBuffer(capacity=3, obs_dim=1, n_heads=2)
+    buf = ReplayBuffer(capacity=3, spec=ObsSpec.vector(1), n_heads=2)
     for i in range(5):
         buf.add(np.array([i]), i, np.array([i, -i]), np.array([i + 1]), done=i == 4, steps=i + 1)
     assert len(buf) == 3
@@ -20,11 +21,11 @@ def test_replay_ring_keeps_the_newest_transitions():
 
 def test_replay_refuses_empty_sample():
     with pytest.raises(ValueError):
-        ReplayBuffer(4, 1).sample(1, np.random.default_rng(0))
+        ReplayBuffer(4, ObsSpec.vector(1)).sample(1, np.random.default_rng(0))
 
 
 def test_pairs_stay_inside_their_episode_and_follow_geometric_offsets():
-    buf = TrajectoryBuffer(capacity=1000, obs_dim=1)
+    buf = TrajectoryBuffer(capacity=1000, spec=ObsSpec.vector(1))
     buf.add_episode(np.arange(300, dtype=np.float32)[:, None])
     buf.add_episode(1000 + np.arange(300, dtype=np.float32)[:, None])
     u, v = buf.sample_pairs(20000, np.random.default_rng(0), offset_lambda=0.9)
@@ -39,7 +40,7 @@ def test_pairs_stay_inside_their_episode_and_follow_geometric_offsets():
 
 
 def test_one_step_pairs_and_wraparound():
-    buf = TrajectoryBuffer(capacity=10, obs_dim=1)
+    buf = TrajectoryBuffer(capacity=10, spec=ObsSpec.vector(1))
     buf.add_episode(np.arange(6, dtype=np.float32)[:, None])
     buf.add_episode(100 + np.arange(8, dtype=np.float32)[:, None])  # overwrites the oldest
     assert len(buf) == 10

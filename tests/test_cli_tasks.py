@@ -165,7 +165,7 @@ def test_options_with_an_empty_dag_is_refused(run_lash, tmp_path):
 
     env = make_env(EnvConfig.of("doorkey", size=6), reward_free=True)
     empty = save_dag(
-        SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_dim),
+        SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_spec),
         tmp_path / "empty",
     )
     out = run_lash("solve", *TINY_TASK, f"dag={empty}", "solve.actions=options")

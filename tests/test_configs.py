@@ -45,7 +45,10 @@ def parse(command: str, cfg) -> object:
     list(itertools.product(options("env"), options("laplacian"), options("explorer"))),
 )
 def test_discover_config_composes_and_validates(env, laplacian, explorer):
-    cfg = composed("discover", [f"env={env}", f"laplacian={laplacian}", f"explorer={explorer}"])
+    picked = [f"env={env}", f"laplacian={laplacian}", f"explorer={explorer}"]
+    if env == "minigrid":
+        picked.append("env.id=MiniGrid-Empty-5x5-v0")
+    cfg = composed("discover", picked)
     dcfg = parse("discover", cfg)
     assert dcfg.env.name == env and dcfg.laplacian.objective == laplacian
     assert dcfg.explorer.name == explorer

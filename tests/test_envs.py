@@ -388,15 +388,15 @@ def test_bad_input_gives_one_line_config_error(mapping: dict[str, object], named
 
 
 def test_config_error_messages_list_allowed_values() -> None:
-    with pytest.raises(ConfigError, match="allowed fourrooms, doorkey"):
+    with pytest.raises(ConfigError, match="allowed fourrooms, doorkey, minigrid"):
         EnvConfig.parse({**defaults("env/fourrooms"), "name": "maze"})
-    with pytest.raises(ConfigError, match="allowed keys are name, size"):
+    with pytest.raises(ConfigError, match="allowed keys are name, id, size"):
         EnvConfig.of("doorkey", sise=8)
     with pytest.raises(ConfigError, match="env.size is missing"):
         EnvConfig.parse({k: v for k, v in defaults("env/doorkey").items() if k != "size"})
     with pytest.raises(ConfigError, match="open_door"):
         EnvConfig.of("doorkey", task="reach")
-    assert ENV_NAMES == ("fourrooms", "doorkey")
+    assert ENV_NAMES == ("fourrooms", "doorkey", "minigrid")
 
 
 def test_doorkey_minimum_size_is_minigrids() -> None:

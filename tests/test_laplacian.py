@@ -188,7 +188,7 @@ def grid_walks(
     actions = rng.integers(4, size=(n_episodes, episode))
     for step in range(episode):
         walk[:, step + 1] = nxt[walk[:, step], actions[:, step]]
-    buffer = TrajectoryBuffer(n_episodes * (episode + 1), 2)
+    buffer = TrajectoryBuffer(n_episodes * (episode + 1), ObsSpec.vector(2))
     for states in walk:
         buffer.add_episode(obs[states])
     return buffer, obs, laplacian
@@ -219,6 +219,7 @@ def test_learner_recovers_a_grid_laplacian(grid, objective) -> None:  # type: ig
         cfg,
         buffer,
         seed=0,
+        torso="mlp",
         log=lambda tag, value, step: logged.setdefault(tag, []).append(value),
         progress=done.append,
     )
@@ -243,7 +244,12 @@ def test_allo_trains_and_logs_duals(grid) -> None:  # type: ignore[no-untyped-de
     cfg = LaplacianConfig.of("allo", d=4, hidden=[64], steps=100, dual_lr=1e-2)
     logged: dict[str, tuple[float, int]] = {}
     _, stats = train_laplacian(
-        cfg, buffer, seed=0, log=lambda tag, v, s: logged.__setitem__(tag, (v, s)), step_offset=1000
+        cfg,
+        buffer,
+        seed=0,
+        torso="mlp",
+        log=lambda tag, v, s: logged.__setitem__(tag, (v, s)),
+        step_offset=1000,
     )
     assert {"laplacian/barrier", "laplacian/dual_1", "losses/laplacian"} <= set(logged)
     assert all(math.isfinite(v) and s == 1100 for v, s in logged.values())
@@ -254,14 +260,14 @@ def test_training_is_seeded_and_leaves_global_rng_alone(grid) -> None:  # type: 
     buffer, obs, _ = grid
     cfg = LaplacianConfig.of("ggdo", d=3, hidden=[32], steps=20)
     state = torch.get_rng_state()
-    a, _ = train_laplacian(cfg, buffer, seed=3)
-    b, _ = train_laplacian(cfg, buffer, seed=3)
-    c, _ = train_laplacian(cfg, buffer, seed=4)
+    a, _ = train_laplacian(cfg, buffer, seed=3, torso="mlp")
+    b, _ = train_laplacian(cfg, buffer, seed=3, torso="mlp")
+    c, _ = train_laplacian(cfg, buffer, seed=4, torso="mlp")
     assert torch.equal(state, torch.get_rng_state())
     np.testing.assert_array_equal(a.embed(obs), b.embed(obs))
     assert not np.array_equal(a.embed(obs), c.embed(obs))
-    warm, _ = train_laplacian(cfg, buffer, seed=5, encoder=a)
+    warm, _ = train_laplacian(cfg, buffer, seed=5, torso="mlp", encoder=a)
     assert warm is a
     with pytest.raises(ValueError, match="laplacian.d"):
         wrong = Encoder(ObsSpec.vector(2), 3, (8,))
-        train_laplacian(cfg.replace(d=5, steps=1), buffer, seed=0, encoder=wrong)
+        train_laplacian(cfg.replace(d=5, steps=1), buffer, seed=0, torso="mlp", encoder=wrong)

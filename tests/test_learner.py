@@ -18,7 +18,7 @@ def chain_buffer() -> ReplayBuffer:
     """s0 --a0 (1 step, r=1)--> s1;  s0 --a1 (3 steps, r=.5)--> s2;  s1 ends (r=0);
     s2 --a0--> end with r=2, --a1--> end with r=0. Head 1 has every reward negated."""
     eye = np.eye(3, dtype=np.float32)
-    buf = ReplayBuffer(64, obs_dim=3, n_heads=2)
+    buf = ReplayBuffer(64, spec=ObsSpec.vector(3), n_heads=2)
     rows = [
         (0, 0, 1.0, 1, False, 1),
         (0, 1, 0.5, 2, False, 3),
@@ -70,7 +70,7 @@ def learner(cfg, relabel, horizon=100, log=None, seed=0):
     critic = Critic(S3, 2, 1, cfg, seed)
     return OffPolicyLearner(
         {"main": Head(critic, relabel)},
-        make_replay(cfg, 3),
+        make_replay(cfg, S3),
         cfg,
         LinearSchedule(1.0, 0.0, 50),
         horizon,

@@ -18,7 +18,7 @@ from lash_cli.skills.storage import DAGError, load_dag
 def chain(n: int) -> OutcomeModel:
     """States 0..n-1 on a line; node 0 steps left, node 1 right (walls hold), node 2 is a
     two-step jump right seen only from state 0."""
-    model = OutcomeModel(obs_dim=1)
+    model = OutcomeModel(ObsSpec.vector(1))
     obs = [np.array([float(i)], np.float32) for i in range(n)]
     for i in range(n):
         model.add(obs[i], 0, obs[max(0, i - 1)], 1)
@@ -34,7 +34,7 @@ def test_model_keeps_states_in_order_and_marks_unseen_outcomes():
     assert nxt[:, 1].tolist() == [1, 2, 3, 3] and nxt[:, 2].tolist() == [2, -1, -1, -1]
     assert steps[0, 2] == 2 and model.pairs == 9
     assert model.visits().tolist() == [2, 2, 3, 2]  # arrivals; s2 also by the jump
-    copy = OutcomeModel(obs_dim=1)
+    copy = OutcomeModel(ObsSpec.vector(1))
     copy.load_state_dict(model.state_dict())
     assert copy.get(np.array([2.0], np.float32)) == 2 and copy.pairs == 9
     np.testing.assert_array_equal(copy.tables(3)[0], nxt)
@@ -79,7 +79,7 @@ def test_value_iteration_matches_the_closed_form_on_a_chain():
 
 
 def test_a_state_without_outcomes_is_worth_zero():
-    model = OutcomeModel(obs_dim=1)
+    model = OutcomeModel(ObsSpec.vector(1))
     a, b = np.zeros(1, np.float32), np.ones(1, np.float32)
     model.add(a, 0, b, 1)  # b was reached but nothing was ever executed from it
     nxt, steps = model.tables(n_nodes=1)

@@ -36,7 +36,7 @@ def small_dag(levels: int = 2, option_length: int = 3, seed: int = 0) -> SkillDA
     """A DAG with random (untrained) networks: enough to test mechanics exactly."""
     torch.manual_seed(seed)
     env = make_env(CFG, reward_free=True)
-    dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, 2)
+    dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, V2)
     for level in range(1, levels + 1):
         n = dag.n_nodes
         net = QNetwork(V2, n, 2, [16])
@@ -126,7 +126,7 @@ def test_greedy_explorer_takes_the_highest_valued_skill():
 def test_novelty_explorer_tries_new_nodes_then_heads_for_the_least_visited_outcome():
     dag = small_dag(levels=1)
     last = dag.n_nodes - 1
-    model = OutcomeModel(2)
+    model = OutcomeModel(V2)
     nov = NoveltyExplorer(model)
     s, a, b = (np.array(v, np.float32) for v in ([0, 0], [1, 0], [2, 0]))
     assert nov.select(s, dag, np.random.default_rng(0)) in range(dag.n_nodes)  # unseen state
@@ -136,7 +136,7 @@ def test_novelty_explorer_tries_new_nodes_then_heads_for_the_least_visited_outco
     model.add(s, last, a, 1)
     # every node was run from s; b was reached once, a more often: go to b
     assert {nov.select(s, dag, np.random.default_rng(i)) for i in range(50)} == {1}
-    copy = OutcomeModel(2)
+    copy = OutcomeModel(V2)
     copy.load_state_dict(model.state_dict())
     for x, y in zip(copy.tables(dag.n_nodes), model.tables(dag.n_nodes), strict=True):
         np.testing.assert_array_equal(x, y)
@@ -148,7 +148,7 @@ def test_frontier_explorer_plans_its_way_to_the_nearest_untried_node():
     dag = small_dag(levels=1)
     n = dag.n_nodes
     a, b, c = (np.array(v, np.float32) for v in ([0, 0], [1, 0], [2, 0]))
-    model = OutcomeModel(2)
+    model = OutcomeModel(V2)
     fr = FrontierExplorer(model)
     for node in range(n):  # from a only node 0 leads on (to b); from b only node 1 (to c)
         model.add(a, node, b if node == 0 else a, 1)
@@ -160,7 +160,7 @@ def test_frontier_explorer_plans_its_way_to_the_nearest_untried_node():
     }
     assert picks == {(0, 1)}
     assert {fr.select(c, dag, np.random.default_rng(i)) for i in range(50)} == set(range(1, n))
-    copy = OutcomeModel(2)
+    copy = OutcomeModel(V2)
     copy.load_state_dict(model.state_dict())
     assert FrontierExplorer(copy).select(a, dag, np.random.default_rng(0)) == 0
     assert FrontierExplorer(copy).select(b, dag, np.random.default_rng(0)) == 1
@@ -172,7 +172,7 @@ def test_explorers_aim_at_what_exploration_has_not_run_the_planner_sees_everythi
     dag = small_dag(levels=1)
     n = dag.n_nodes
     a, b = (np.array(v, np.float32) for v in ([0, 0], [1, 0]))
-    model = OutcomeModel(2)
+    model = OutcomeModel(V2)
     for node in range(n - 1):
         model.add(a, node, b, 1)
     model.exploring = False  # skill learning runs the last node from a, and everything from b
@@ -193,10 +193,10 @@ def test_novelty_and_frontier_explorers_cover_more_of_doorkey_than_the_random_wa
     for seed in (0, 1):
         covered = {}
         for kind in (RandomExplorer, NoveltyExplorer, FrontierExplorer):
-            model = OutcomeModel(8)
+            model = OutcomeModel(ObsSpec.vector(8))
             explorer = RandomExplorer() if kind is RandomExplorer else kind(model)
             env = make_env(cfg, reward_free=True, seed=seed)
-            dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, 8)
+            dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, ObsSpec.vector(8))
             walker = Walker(env, dag, max_node_steps=50, on_decision=model.record)
             explore(walker, explorer, 10_000, np.random.default_rng(seed))
             c = coverage(walker)
@@ -212,7 +212,7 @@ def test_explore_fills_the_trajectory_buffer():
     from lash_cli.buffers import TrajectoryBuffer
 
     dag = small_dag(levels=1)
-    buf = TrajectoryBuffer(10_000, 2)
+    buf = TrajectoryBuffer(10_000, V2)
     walker = Walker(make_env(CFG, reward_free=True), dag, max_node_steps=50, trajectories=buf)
     steps = explore(walker, RandomExplorer(), 1000, np.random.default_rng(0))
     assert steps >= 1000 and len(buf) >= steps

@@ -9,6 +9,7 @@ from lash_cli.buffers import PrioritizedReplayBuffer, SumTree
 from lash_cli.config.agent import DQNConfig, TrainConfig
 from lash_cli.config.env import EnvConfig
 from lash_cli.core.errors import ConfigError
+from lash_cli.core.spaces import ObsSpec
 from lash_cli.envs import make_env
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.storage import DAGError, read_manifest, save_dag
@@ -87,7 +88,7 @@ def test_sum_tree_finds_the_prefix_sum_interval():
 
 
 def test_prioritized_sampling_is_proportional_and_weights_follow_schaul():
-    buf = PrioritizedReplayBuffer(16, 2, alpha=0.5, beta=0.7, eps=0.0)
+    buf = PrioritizedReplayBuffer(16, ObsSpec.vector(2), alpha=0.5, beta=0.7, eps=0.0)
     for i in range(10):
         buf.add(np.zeros(2), i, 0.0, np.zeros(2), False)
     td = np.arange(1, 11, dtype=float)
@@ -107,7 +108,7 @@ def test_prioritized_sampling_is_proportional_and_weights_follow_schaul():
 
 
 def test_prioritized_replay_changes_what_is_learned_from():
-    buf = PrioritizedReplayBuffer(8, 1, alpha=1.0, beta=1.0)
+    buf = PrioritizedReplayBuffer(8, ObsSpec.vector(1), alpha=1.0, beta=1.0)
     for i in range(8):
         buf.add(np.zeros(1), i, 0.0, np.zeros(1), False)
     buf.update_priorities(np.arange(8), np.r_[np.zeros(7), 1.0])

@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from lash_cli.core.spaces import ObsSpec
+
 
 @dataclass
 class Batch:
@@ -28,12 +30,12 @@ class Batch:
 class ReplayBuffer:
     """Uniform replay of SMDP decisions ``(s, a, r[heads], s', done, k)``."""
 
-    def __init__(self, capacity: int, obs_dim: int, n_heads: int = 1) -> None:
+    def __init__(self, capacity: int, spec: ObsSpec, n_heads: int = 1) -> None:
         if capacity < 1:
             raise ValueError(f"replay capacity must be >= 1, got {capacity}")
         self.capacity = capacity
-        self.obs = np.zeros((capacity, obs_dim), np.float32)
-        self.next_obs = np.zeros((capacity, obs_dim), np.float32)
+        self.obs = spec.zeros(capacity)
+        self.next_obs = spec.zeros(capacity)
         self.action = np.zeros(capacity, np.int64)
         self.reward = np.zeros((capacity, n_heads), np.float32)
         self.done = np.zeros(capacity, np.float32)
@@ -152,14 +154,14 @@ class PrioritizedReplayBuffer(ReplayBuffer):
     def __init__(
         self,
         capacity: int,
-        obs_dim: int,
+        spec: ObsSpec,
         n_heads: int = 1,
         *,
         alpha: float = 0.6,
         beta: float = 0.4,
         eps: float = 1e-6,
     ) -> None:
-        super().__init__(capacity, obs_dim, n_heads)
+        super().__init__(capacity, spec, n_heads)
         self.alpha, self.beta, self.eps = alpha, beta, eps
         self.tree = SumTree(capacity)
         self.max_priority = 1.0  # of p^α
@@ -217,11 +219,12 @@ class TrajectoryBuffer:
     so a pair ``(s_t, s_{t+k})`` is drawn from within one episode: ``k = 1 + Geometric`` with
     ``P(k) ∝ λ^(k-1)`` (Wu et al.), truncated at the episode's end; ``λ = 0``: one-step pairs."""
 
-    def __init__(self, capacity: int, obs_dim: int) -> None:
+    def __init__(self, capacity: int, spec: ObsSpec) -> None:
         if capacity < 2:
             raise ValueError(f"trajectory capacity must be >= 2, got {capacity}")
         self.capacity = capacity
-        self.obs = np.zeros((capacity, obs_dim), np.float32)
+        self.spec = spec
+        self.obs = spec.zeros(capacity)
         self.episode_end = np.zeros(
             capacity, np.int64
         )  # global position of the episode's last state
@@ -231,10 +234,10 @@ class TrajectoryBuffer:
         return min(self._total, self.capacity)
 
     def add_episode(self, obs: np.ndarray) -> None:
-        """Append one trajectory ``(T+1, obs_dim)`` of consecutive states."""
-        obs = np.asarray(obs, np.float32)
-        if obs.ndim != 2 or obs.shape[1] != self.obs.shape[1]:
-            raise ValueError(f"expected states of shape (T, {self.obs.shape[1]}), got {obs.shape}")
+        """Append one trajectory ``(T+1, *shape)`` of consecutive states."""
+        obs = np.asarray(obs, self.spec.dtype)
+        if obs.shape[1:] != self.spec.shape:
+            raise ValueError(f"expected states of shape (T, *{self.spec.shape}), got {obs.shape}")
         start = self._total + max(0, len(obs) - self.capacity)
         obs = obs[-self.capacity :]
         slots = (start + np.arange(len(obs))) % self.capacity

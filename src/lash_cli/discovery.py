@@ -23,7 +23,7 @@ from lash_cli.buffers import TrajectoryBuffer
 from lash_cli.config.discover import DiscoverConfig
 from lash_cli.core.networks import Encoder
 from lash_cli.core.state import RandomState, Stateful
-from lash_cli.envs import StateGraph, enumerate_states, make_env
+from lash_cli.envs import StateGraph, enumerate_states, make_env, visited_states
 from lash_cli.laplacian.exact import quality
 from lash_cli.laplacian.trainer import train_laplacian
 from lash_cli.runs import Run, RunLoop, atomic_write_text
@@ -76,7 +76,8 @@ class Purposes:
 
 
 class Discovery:
-    """One discover run's state across levels: the env and its exact graph, the DAG, the
+    """One discover run's state across levels: the env and its exact graph (None where the
+    world has more than quality.max_states states), the DAG, the
     states seen (for the Laplacian), the outcome model (for the planner and explorer) and the
     walker that runs nodes."""
 
@@ -84,13 +85,14 @@ class Discovery:
         self.cfg, self.run = cfg, run
         torch.manual_seed(cfg.seed)
         self.rng = np.random.default_rng(cfg.seed)
-        env = make_env(cfg.env, reward_free=True, seed=cfg.seed)
-        self.graph = enumerate_states(cfg.env)
-        self.laplacian_matrix = self.graph.laplacian()
-        self.model = OutcomeModel(env.obs_dim)  # every decision of every phase lands here
+        env = make_env(cfg.env, reward_free=True, seed=cfg.seed, max_states=cfg.quality.max_states)
+        # ground truth where the world is small enough to enumerate
+        self.graph = enumerate_states(cfg.env, cfg.quality.max_states)
+        self.laplacian_matrix = None if self.graph is None else self.graph.sparse_laplacian()
+        self.model = OutcomeModel(env.obs_spec)  # every decision of every phase lands here
         self.explorer = make_explorer(cfg.explorer, self.model)
-        self.dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_dim)
-        self.trajectories = TrajectoryBuffer(cfg.trajectory_capacity, env.obs_dim)
+        self.dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_spec)
+        self.trajectories = TrajectoryBuffer(cfg.trajectory_capacity, env.obs_spec)
         self.walker = Walker(
             env,
             self.dag,
@@ -104,7 +106,8 @@ class Discovery:
             "method": "lash",
             "status": "running",
             "env": env.spec_dict(),
-            "n_states": self.graph.n_states,
+            "ground_truth": self.graph is not None,
+            "n_states": None if self.graph is None else self.graph.n_states,
             "seed": cfg.seed,
             "levels": [],
         }
@@ -161,9 +164,12 @@ class Discovery:
                 lcfg,
                 self.trajectories,
                 seed=self.cfg.seed * 1000 + level,
+                torso=self.cfg.agent.torso,
                 log=log,
                 progress=advance,
             )
+        if self.graph is None:
+            return encoder, {"training": stats, "quality": {}}
         scores = quality(encoder, self.graph.obs, self.laplacian_matrix)
         for tag, value in scores.items():
             self.run.log(f"laplacian/{tag}", value, level)
@@ -277,7 +283,9 @@ class Discovery:
         starts = list(self.walker.visits)
         picks = self.rng.choice(len(starts), size=min(cfg.eval_starts, len(starts)), replace=False)
         stats = skill_stats(
-            make_env(cfg.env, reward_free=True, seed=cfg.seed + 1),
+            make_env(
+                cfg.env, reward_free=True, seed=cfg.seed + 1, max_states=cfg.quality.max_states
+            ),
             self.dag,
             [starts[i] for i in picks],
             cfg.max_node_steps,
@@ -303,9 +311,10 @@ class Discovery:
     ) -> None:
         """Write the level: eigenvectors, the DAG, metrics and a checkpoint to resume from."""
         run, walker, encoder = self.run, self.walker, self.dag.levels[-1].encoder
+        states = self.graph or visited_states(walker.env, walker.visits)
         atomic_write_text(
             run.path(f"level_{level}", "eigenvectors.csv"),
-            eigenvectors_csv(self.graph, encoder.embed(self.graph.obs)),
+            eigenvectors_csv(states, encoder.embed(states.obs)),
         )
         self.dag.env_steps = walker.env_steps
         save_dag(self.dag, run.path("dag"), dict(loop.config))
@@ -336,7 +345,8 @@ class Discovery:
 
 
 def eigenvectors_csv(graph: StateGraph, f: np.ndarray) -> str:
-    """One row per reachable state: its fields, then ``f1..fd`` in eigenvalue order."""
+    """One row per reachable state (per visited state without ground truth): its fields, then
+    ``f1..fd`` in eigenvalue order."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow([*graph.fields, *(f"f{i + 1}" for i in range(f.shape[1]))])

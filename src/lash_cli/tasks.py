@@ -23,17 +23,39 @@ from lash_cli.agents.rnd import RND
 from lash_cli.agents.task import DQNAgent, RandomAgent, TaskAgent
 from lash_cli.config.env import EnvConfig
 from lash_cli.config.task import TaskRunConfig
+from lash_cli.core.decisions import Outcome
 from lash_cli.core.errors import ConfigError
 from lash_cli.core.state import RandomState, Stateful
-from lash_cli.envs import LashEnv, StateGraph, enumerate_states, make_env
+from lash_cli.envs import (
+    StateGraph,
+    World,
+    build_world,
+    enumerate_states,
+    make_env,
+    visited_states,
+)
 from lash_cli.report.figures import grid_figure, save_figure, visits_array
 from lash_cli.runs import Run, RunLoop, atomic_write_text, flatten_config
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.storage import MANIFEST, DAGError, load_dag, read_manifest
 
-LAYOUT_FIELDS = ("name", "size", "layout_seed", "start", "goal", "key", "door")
+LAYOUT_FIELDS = (
+    "name",
+    "id",
+    "size",
+    "layout_seed",
+    "start",
+    "goal",
+    "key",
+    "door",
+    "obs",
+    "actions",
+    "interactions",
+)
 """Env-spec fields that must agree between a DAG and the env it is used on."""
+_BEFORE_OBS = {"obs": "compact", "actions": "directional"}
+"""What a DAG manifest written before observations and action sets were options meant."""
 
 
 def locate_dag(cfg: TaskRunConfig) -> TaskRunConfig:
@@ -43,7 +65,9 @@ def locate_dag(cfg: TaskRunConfig) -> TaskRunConfig:
         return cfg
     folder = resolve_dag(cfg.dag_spec, cfg.env, cfg.runs_root)
     manifest = read_manifest(folder)
-    check_dag_fits(manifest, make_env(cfg.env, reward_free=False), folder)
+    check_dag_fits(
+        manifest, build_world(cfg.env.replace(random_start=False), reward_free=False), folder
+    )
     n_levels = len(manifest["levels"])
     levels = cfg.dag_levels or n_levels
     if levels > n_levels:
@@ -98,16 +122,17 @@ def _layout_of(env: EnvConfig) -> dict[str, Any]:
     return {"name": env.name, "size": env.size, "layout_seed": env.layout_seed}
 
 
-def check_dag_fits(manifest: Mapping[str, Any], env: LashEnv, folder: Path) -> None:
+def check_dag_fits(manifest: Mapping[str, Any], env: World, folder: Path) -> None:
     """Refuse a DAG discovered on another MDP, naming the first field that differs."""
     here = env.spec_dict()
     for key in LAYOUT_FIELDS:
-        if manifest["env"].get(key) != here.get(key):
+        theirs = manifest["env"].get(key, _BEFORE_OBS.get(key))
+        if theirs != here.get(key):
             raise DAGError(
                 f"the DAG {folder} does not fit this env: env {key} is "
-                f"{manifest['env'].get(key)!r} in the DAG, {here.get(key)!r} here"
+                f"{theirs!r} in the DAG, {here.get(key)!r} here"
             )
-    state = {"fields": list(env.state_fields), "obs_dim": env.obs_dim}
+    state = {"fields": list(env.state_fields), "obs_dim": env.obs_spec.dim}
     for key, value in state.items():
         if manifest["state_spec"].get(key) != value:
             raise DAGError(
@@ -130,7 +155,7 @@ def action_set(dag: SkillDAG, actions: str, levels: int | None) -> list[int]:
 
 
 def build_agent(
-    cfg: TaskRunConfig, env: LashEnv, n_actions: int, rng: np.random.Generator, log: LogFn
+    cfg: TaskRunConfig, env: World, n_actions: int, rng: np.random.Generator, log: LogFn
 ) -> TaskAgent:
     spec = env.obs_spec
     if cfg.method in ("random", "lash_random_walk"):
@@ -140,7 +165,7 @@ def build_agent(
         return DCEOAgent(
             spec, n_actions, cfg.dceo, cfg.agent, cfg.train, cfg.budget, cfg.seed, rng, log
         )
-    relabel = RND(spec, cfg.rnd, cfg.seed + 7) if cfg.rnd is not None else None
+    relabel = RND(spec, cfg.rnd, cfg.seed + 7, cfg.agent.torso) if cfg.rnd is not None else None
     return DQNAgent(spec, n_actions, cfg.agent, cfg.train, cfg.budget, cfg.seed, rng, relabel, log)
 
 
@@ -149,12 +174,14 @@ def evaluate_policy(
 ) -> tuple[dict[str, float], Walker]:
     """``train.eval_episodes`` episodes of the learned policy (ε = ``train.eval_epsilon``) on a
     separately seeded env: success rate and mean undiscounted return."""
-    env = make_env(cfg.env, reward_free=False, seed=cfg.seed + 10_000)
+    env = make_env(
+        cfg.env, reward_free=False, seed=cfg.seed + 10_000, max_states=cfg.quality.max_states
+    )
     walker = Walker(env, dag, max_node_steps=cfg.train.max_node_steps)
     successes = 0
     while walker.episodes < cfg.train.eval_episodes:
         out = walker.run(actions[agent.greedy(walker.obs, cfg.train.eval_epsilon)])
-        successes += int(out.terminated)
+        successes += int(solved(out))
     returns = [r for _, r, _ in walker.episode_log]
     n = max(cfg.train.eval_episodes, 1)
     return {
@@ -164,6 +191,12 @@ def evaluate_policy(
         "mean_return": float(np.mean(returns)) if returns else 0.0,
         "mean_length": float(np.mean([n for _, _, n in walker.episode_log])) if returns else 0.0,
     }, walker
+
+
+def solved(out: Outcome) -> bool:
+    """Whether a decision ended its episode by solving the task: an episode can also end
+    without reward where the world says so (lava, a wrong object)."""
+    return out.terminated and out.reward > 0
 
 
 class Progress:
@@ -181,7 +214,7 @@ class Progress:
 
 
 def first_metrics(
-    cfg: TaskRunConfig, env: LashEnv, dag: SkillDAG, actions: list[int], pretrain: int
+    cfg: TaskRunConfig, env: World, dag: SkillDAG, actions: list[int], pretrain: int
 ) -> dict[str, Any]:
     """What metrics.json says from the start: the run, its task and its action set."""
     return {
@@ -204,11 +237,11 @@ def first_metrics(
 def run_task(cfg: TaskRunConfig, run: Run, config: Mapping[str, Any]) -> dict[str, Any]:
     torch.manual_seed(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
-    env = make_env(cfg.env, reward_free=False, seed=cfg.seed)
+    env = make_env(cfg.env, reward_free=False, seed=cfg.seed, max_states=cfg.quality.max_states)
     if cfg.dag is not None:
         dag = load_dag(cfg.dag)
     else:
-        dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_dim)
+        dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_spec)
     actions = action_set(dag, cfg.actions, cfg.dag_levels)
     agent = build_agent(cfg, env, len(actions), rng, run.log)
     walker = Walker(env, dag, max_node_steps=cfg.train.max_node_steps, gamma=cfg.agent.gamma)
@@ -255,7 +288,7 @@ def run_task(cfg: TaskRunConfig, run: Run, config: Mapping[str, Any]) -> dict[st
     )
     if isinstance(agent, DCEOAgent):
         loop.metrics["options_started"] = agent.options_started
-    write_figures(run, cfg.env, agent, walker, eval_walker, cfg.method)
+    write_figures(run, cfg, agent, walker, eval_walker, cfg.method)
     loop.write(status="complete", wall_seconds=time.time() - run.started)
     return loop.metrics
 
@@ -283,7 +316,7 @@ def train(
             a = agent.act(obs, before)
             out = walker.run(actions[a])
             agent.observe(obs, a, out, walker.env_steps)
-            if out.terminated and progress.first_success is None:
+            if solved(out) and progress.first_success is None:
                 progress.first_success = walker.env_steps
             for step, ret, length in walker.episode_log[logged:]:
                 run.log("charts/episodic_return", ret, step)
@@ -328,13 +361,21 @@ def visitation_csv(graph: StateGraph, columns: Mapping[str, np.ndarray]) -> str:
 
 
 def write_figures(
-    run: Run, env_cfg: EnvConfig, agent: TaskAgent, walker: Walker, eval_walker: Walker, method: str
+    run: Run,
+    cfg: TaskRunConfig,
+    agent: TaskAgent,
+    walker: Walker,
+    eval_walker: Walker,
+    method: str,
 ) -> None:
     """value_function.png (agents with Q), visitation.png (training), visitation_eval.png, and
-    visitation.csv; each figure also goes to TensorBoard."""
+    visitation.csv, over every reachable state (over the states visited where the world is too
+    large to enumerate); each figure also goes to TensorBoard."""
     import matplotlib.pyplot as plt
 
-    graph = enumerate_states(env_cfg)
+    graph = enumerate_states(cfg.env, cfg.quality.max_states)
+    if graph is None:
+        graph = visited_states(walker.env, walker.visits + eval_walker.visits)
     walls = walker.env.walls()
     figures = {}
     values = agent.values(graph.obs)

@@ -88,13 +88,13 @@ class DCEOAgent:
     ) -> None:
         self.cfg, self.n_actions, self.rng = cfg, n_actions, rng
         main = Critic(spec, n_actions, 1, agent, seed)
-        replay = make_replay(agent, spec.dim)
+        replay = make_replay(agent, spec)
         self.n_options = cfg.laplacian.d - 1
         self.options = Critic(
             spec, n_actions, self.n_options, agent.replace(gamma=cfg.option_gamma), seed + 1
         )
-        encoder = build_encoder(cfg.laplacian, spec, seed + 2)
-        self.trajectories = TrajectoryBuffer(cfg.trajectory_capacity, spec.dim)
+        encoder = build_encoder(cfg.laplacian, spec, seed + 2, agent.torso)
+        self.trajectories = TrajectoryBuffer(cfg.trajectory_capacity, spec)
         relabel = OptionRewards(
             encoder,
             LaplacianLearner(cfg.laplacian, encoder, seed + 2),

@@ -53,11 +53,11 @@ class LinearSchedule:
         return self.start + frac * (self.end - self.start)
 
 
-def make_replay(cfg: DQNConfig, obs_dim: int) -> ReplayBuffer:
+def make_replay(cfg: DQNConfig, spec: ObsSpec) -> ReplayBuffer:
     """The replay buffer ``agent.replay`` names, with one stored reward per decision."""
     if cfg.replay == "uniform":
-        return ReplayBuffer(cfg.buffer_size, obs_dim)
-    return PrioritizedReplayBuffer(cfg.buffer_size, obs_dim, alpha=cfg.per_alpha, beta=cfg.per_beta)
+        return ReplayBuffer(cfg.buffer_size, spec)
+    return PrioritizedReplayBuffer(cfg.buffer_size, spec, alpha=cfg.per_alpha, beta=cfg.per_beta)
 
 
 class Relabel(Protocol):
@@ -107,8 +107,8 @@ class Critic:
     ) -> None:
         self.cfg = cfg
         torch.manual_seed(seed)
-        self.q = QNetwork(spec, n_actions, n_heads, cfg.hidden)
-        self.target = QNetwork(spec, n_actions, n_heads, cfg.hidden)
+        self.q = QNetwork(spec, n_actions, n_heads, cfg.hidden, cfg.torso)
+        self.target = QNetwork(spec, n_actions, n_heads, cfg.hidden, cfg.torso)
         self.target.load_state_dict(self.q.state_dict())
         self.target.requires_grad_(False)
         # fused Adam: one kernel for all parameters, faster per CPU step than the default

@@ -53,11 +53,14 @@ class RunningMeanStd:
 class RND:
     """The task reward plus the RND bonus: a :class:`~lash_cli.agents.learner.Relabel`."""
 
-    def __init__(self, spec: ObsSpec, cfg: RNDConfig, seed: int) -> None:
+    def __init__(self, spec: ObsSpec, cfg: RNDConfig, seed: int, torso: str) -> None:
         self.cfg = cfg
+        # a vector is standardised and clipped (Burda et al.); cells and pixels go to the
+        # networks as they are, whose torso embeds or scales them
+        self.standardise = spec.kind == "vector"
         with seeded(seed):
-            self.target = build(spec, cfg.hidden, cfg.out_dim)
-            self.predictor = build(spec, cfg.hidden, cfg.out_dim)
+            self.target = build(spec, cfg.hidden, cfg.out_dim, torso)
+            self.predictor = build(spec, cfg.hidden, cfg.out_dim, torso)
         self.target.requires_grad_(False)
         self.optim = torch.optim.Adam(self.predictor.parameters(), lr=cfg.lr, fused=True)
         self.obs_stats = RunningMeanStd(spec.shape)
@@ -66,6 +69,8 @@ class RND:
         self.stats: dict[str, float] = {}
 
     def _normalise(self, obs: np.ndarray) -> torch.Tensor:
+        if not self.standardise:
+            return torch.as_tensor(obs)
         x = (obs - self.obs_stats.mean) / np.sqrt(self.obs_stats.var + 1e-8)
         return torch.as_tensor(
             np.clip(x, -self.cfg.obs_clip, self.cfg.obs_clip), dtype=torch.float32

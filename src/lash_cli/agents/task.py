@@ -113,7 +113,7 @@ class DQNAgent:
         head = Head(Critic(spec, n_actions, 1, cfg, seed), relabel or TaskReward())
         self.learner = OffPolicyLearner(
             {"main": head},
-            make_replay(cfg, spec.dim),
+            make_replay(cfg, spec),
             cfg,
             task_schedule(train, budget),
             budget,

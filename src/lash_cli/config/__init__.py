@@ -98,6 +98,10 @@ def _convert(key: str, value: Any, hint: Any) -> Any:
     base = next((a for a in args if a is not type(None)), hint) if optional else hint
     if value is None and optional:
         return None
+    if typing.get_origin(base) is tuple and typing.get_args(base)[0] is str:
+        if isinstance(value, str) or not isinstance(value, Sequence):
+            raise ConfigError(f"{key}={value!r} is invalid: must be a list")
+        return tuple(str(v) for v in value)
     if typing.get_origin(base) is tuple:
         ok = not isinstance(value, str) and isinstance(value, Sequence)
         if not ok or not all(isinstance(v, int) and not isinstance(v, bool) for v in value):

@@ -10,6 +10,7 @@ from lash_cli.config import Section, at_least, one_of, positive, unit, widths
 from lash_cli.core.errors import ConfigError
 
 REPLAYS = ("prioritized", "uniform")
+TORSOS = ("auto", "mlp", "cnn")
 
 
 @dataclass(frozen=True)
@@ -30,6 +31,7 @@ class DQNConfig(Section):
     per_alpha: Annotated[float, unit()]
     per_beta: Annotated[float, unit()]
     log_every: Annotated[int, at_least(1)]
+    torso: Annotated[str, one_of(*TORSOS)]
 
     def check(self, prefix: str) -> None:
         if self.buffer_size < self.batch_size:

@@ -8,7 +8,7 @@ from typing import Annotated
 
 from lash_cli.config import Section, at_least, one_of, unit
 from lash_cli.config.agent import DQNConfig
-from lash_cli.config.env import EnvConfig
+from lash_cli.config.env import EnvConfig, QualityConfig, check_torso
 from lash_cli.config.laplacian import LaplacianConfig
 from lash_cli.core.errors import ConfigError
 
@@ -61,6 +61,7 @@ class DiscoverConfig(Section):
     laplacian: LaplacianConfig
     explorer: ExplorerConfig
     agent: DQNConfig
+    quality: QualityConfig
     skills: SkillsConfig
     seed: int
     levels: Annotated[int, at_least(1)]
@@ -77,6 +78,7 @@ class DiscoverConfig(Section):
     budget: int | None  # an experiment preset's task budget, for solve and baseline; unused here
 
     def check(self, prefix: str) -> None:
+        check_torso(self.env, self.agent.torso)
         d = self.laplacian.d
         if self.skills_per_level > 2 * (d - 1):
             raise ConfigError(

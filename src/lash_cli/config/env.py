@@ -1,7 +1,9 @@
-"""The ``env`` group: which MDP to build. Frozen and hashable, so it can key caches."""
+"""The ``env`` group: which MDP to build and how it is seen. Frozen and hashable, so it can key
+caches. MiniGrid ids are checked against gymnasium's registry here, before any work starts."""
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Annotated, Any
@@ -9,13 +11,21 @@ from typing import Annotated, Any
 from lash_cli.config import Section, at_least, one_of
 from lash_cli.core.errors import ConfigError
 
-ENV_NAMES = ("fourrooms", "doorkey")
+ENV_NAMES = ("fourrooms", "doorkey", "minigrid")
+OBSERVATIONS = ("compact", "grid", "egocentric", "pixels")
+ACTION_SETS = ("directional", "native")
+INTERACTIONS = ("pickup", "drop", "toggle", "done")
 
 TASKS: dict[str, tuple[str, ...]] = {
     "fourrooms": ("reach_goal",),
     "doorkey": ("open_door", "reach_goal"),
+    "minigrid": ("reward", "open_door", "reach_goal", "pickup:<object>"),
 }
-"""The tasks each environment can pose."""
+"""The tasks each environment can pose; which a MiniGrid layout supports is checked when it is
+built (a task needs its door, goal or object)."""
+
+PICKABLE = ("key", "ball", "box")
+COLOURS = ("red", "green", "blue", "purple", "yellow", "grey")
 
 FOURROOMS_SIZE = 19
 """MiniGrid's FourRooms hard-codes a 19x19 grid."""
@@ -23,19 +33,39 @@ FOURROOMS_SIZE = 19
 DOORKEY_MIN_SIZE = 5
 """MiniGrid's DoorKey fails to build below 5x5 (it draws the splitting wall from [2, size-2))."""
 
+REFUSED = {
+    "DynamicObstaclesEnv": "its obstacles move on every step, so its layout cannot be frozen",
+}
+"""MiniGrid classes lash cannot run as one fixed MDP, with the reason."""
+
 
 @dataclass(frozen=True)
 class EnvConfig(Section):
     GROUP = "env"
 
     name: Annotated[str, one_of(*ENV_NAMES)]
-    size: int
+    id: str | None
+    size: int | None
     layout_seed: Annotated[int, at_least(0)]
     max_steps: Annotated[int | None, at_least(1)]
     random_start: bool
     task: str
+    obs: Annotated[str, one_of(*OBSERVATIONS)]
+    tile_size: Annotated[int, at_least(1)]
+    actions: Annotated[str, one_of(*ACTION_SETS)]
+    interactions: tuple[str, ...] | None
 
     def check(self, prefix: str) -> None:
+        if self.name == "minigrid":
+            self._check_minigrid(prefix)
+            return
+        if self.id is not None:
+            raise ConfigError(
+                f"{prefix}.id={self.id!r} needs {prefix}.name=minigrid (env=minigrid); "
+                f"env={self.name} is lash's own wrapper of one MiniGrid world"
+            )
+        if self.size is None:
+            raise ConfigError(f"{prefix}.size is missing: env={self.name} needs a grid size")
         if self.name == "fourrooms" and self.size != FOURROOMS_SIZE:
             raise ConfigError(
                 f"{prefix}.size={self.size!r} is not allowed: MiniGrid's FourRooms is always "
@@ -51,6 +81,50 @@ class EnvConfig(Section):
                 f"{prefix}.task={self.task!r} is unknown for {prefix}.name={self.name}: "
                 f"allowed {', '.join(TASKS[self.name])}"
             )
+        if self.actions != "directional" or self.interactions is not None:
+            raise ConfigError(
+                f"{prefix}.actions={self.actions} / {prefix}.interactions are for env=minigrid: "
+                f"env={self.name} always has directional moves (for native MiniGrid actions use "
+                f"env=minigrid env.id=MiniGrid-...)"
+            )
+        if self.name == "fourrooms" and self.obs == "egocentric":
+            raise ConfigError(
+                f"{prefix}.obs=egocentric needs the agent's direction, which env=fourrooms's state "
+                "does not have: use env=minigrid env.id=MiniGrid-FourRooms-v0"
+            )
+
+    def _check_minigrid(self, prefix: str) -> None:
+        if self.id is None:
+            raise ConfigError(
+                f"{prefix}.id is missing: env=minigrid needs a MiniGrid id, e.g. "
+                f"{prefix}.id=MiniGrid-KeyCorridorS3R3-v0"
+            )
+        resolve_id(self.id, f"{prefix}.id")
+        if self.size is not None:
+            raise ConfigError(
+                f"{prefix}.size={self.size!r} is not used by env=minigrid: the id fixes the size "
+                f"(set {prefix}.size=null)"
+            )
+        task = self.task
+        if task.startswith("pickup:"):
+            what = task.split(":", 1)[1]
+            kind = what.split("_")[-1]
+            colour = what[: -len(kind) - 1] if "_" in what else None
+            if kind not in PICKABLE or (colour is not None and colour not in COLOURS):
+                raise ConfigError(
+                    f"{prefix}.task={task!r} names no object: pickup:<object> takes one of "
+                    f"{', '.join(PICKABLE)}, optionally with a colour (pickup:blue_ball)"
+                )
+        elif task not in TASKS["minigrid"]:
+            raise ConfigError(
+                f"{prefix}.task={task!r} is unknown for env=minigrid: allowed "
+                f"{', '.join(TASKS['minigrid'])}"
+            )
+        for name in self.interactions or ():
+            if name not in INTERACTIONS:
+                raise ConfigError(
+                    f"{prefix}.interactions contains {name!r}: allowed {', '.join(INTERACTIONS)}"
+                )
 
     @classmethod
     def from_spec(cls, spec: Mapping[str, Any]) -> EnvConfig:
@@ -59,19 +133,91 @@ class EnvConfig(Section):
         return cls.parse(
             {
                 "name": spec["name"],
-                "size": int(spec["size"]),
+                "id": spec.get("id"),
+                "size": None if spec["name"] == "minigrid" else int(spec["size"]),
                 "layout_seed": int(spec["layout_seed"]),
                 "max_steps": int(spec["max_steps"]),
                 "random_start": False,
                 "task": spec.get("task") or TASKS[spec["name"]][0],
+                "obs": spec.get("obs", "compact"),
+                "tile_size": int(spec.get("tile_size", 4)),
+                "actions": spec.get("actions", "directional"),
+                "interactions": spec.get("interactions"),
             }
         )
 
     @property
-    def episode_length(self) -> int:
-        """max_steps resolved; MiniGrid's defaults: 100 (FourRooms), 10*size^2 (DoorKey)."""
+    def episode_length(self) -> int | None:
+        """max_steps resolved for lash's own worlds (100 on FourRooms, 10*size^2 on DoorKey, as
+        MiniGrid); None on env=minigrid, where the env's own default is read when it is built."""
         if self.max_steps is not None:
             return self.max_steps
         if self.name == "fourrooms":
             return 100
-        return 10 * self.size * self.size
+        if self.name == "doorkey":
+            assert self.size is not None
+            return 10 * self.size * self.size
+        return None
+
+
+@dataclass(frozen=True)
+class QualityConfig(Section):
+    """The ``quality`` group: how large a world may be for ground truth."""
+
+    GROUP = "quality"
+
+    max_states: Annotated[int, at_least(1)]
+
+
+def check_torso(env: EnvConfig, torso: str) -> None:
+    """The cnn torso needs a grid, egocentric or pixel observation."""
+    if torso == "cnn" and env.obs == "compact":
+        raise ConfigError(
+            "agent.torso=cnn needs env.obs=grid, egocentric or pixels: env.obs=compact is a "
+            "flat vector (use agent.torso=auto or mlp)"
+        )
+
+
+def minigrid_ids() -> list[str]:
+    """Every registered MiniGrid id (MiniGrid-* of the minigrid package)."""
+    import gymnasium as gym
+    import minigrid  # noqa: F401  # registers its ids
+
+    return sorted(k for k in gym.registry if k.startswith("MiniGrid-"))
+
+
+def resolve_id(env_id: str, key: str = "env.id") -> None:
+    """A one-line error for an id lash cannot run: unknown (with close matches), not a MiniGrid
+    world, or a class lash cannot freeze."""
+    import gymnasium as gym
+
+    ids = minigrid_ids()
+    if env_id not in ids:
+        close = difflib.get_close_matches(env_id, ids, n=3, cutoff=0.5)
+        hint = f"did you mean {', '.join(close)}?" if close else "see `lash envs` for the list"
+        other = (
+            " (BabyAI levels keep mission progress outside the grid)"
+            if env_id in gym.registry
+            else ""
+        )
+        raise ConfigError(f"{key}={env_id!r} is not a MiniGrid id lash runs{other}: {hint}")
+    entry = str(gym.registry[env_id].entry_point)
+    cls = entry.rsplit(":", 1)[-1]
+    if cls in REFUSED:
+        raise ConfigError(f"{key}={env_id} cannot run in lash: {REFUSED[cls]}")
+    if entry.startswith("minigrid.envs.wfc") and not wfc_available():
+        raise ConfigError(
+            f"{key}={env_id} cannot be built here: MiniGrid's WFC worlds need imageio and the "
+            "pattern images that the minigrid wheel does not ship (minigrid/envs/wfc/patterns)"
+        )
+
+
+def wfc_available() -> bool:
+    """Whether MiniGrid's wave-function-collapse worlds can be built in this install."""
+    import importlib.util
+    from pathlib import Path
+
+    import minigrid
+
+    patterns = Path(minigrid.__file__).parent / "envs" / "wfc" / "patterns"
+    return importlib.util.find_spec("imageio") is not None and patterns.is_dir()

@@ -12,7 +12,7 @@ from typing import Annotated, Any
 from lash_cli.config import Section, at_least, one_of
 from lash_cli.config.agent import DQNConfig, TrainConfig
 from lash_cli.config.baseline import BaselineConfig, DCEOConfig, RNDConfig
-from lash_cli.config.env import EnvConfig
+from lash_cli.config.env import EnvConfig, QualityConfig, check_torso
 
 ACTION_SETS = ("augmented", "options", "primitives")
 MODES = ("dqn", "random_walk")
@@ -33,11 +33,15 @@ class TaskCommand(Section):
     env: EnvConfig
     agent: DQNConfig
     train: TrainConfig
+    quality: QualityConfig
     seed: int
     budget: Annotated[int, at_least(1)]
     torch_threads: Annotated[int, at_least(1)]
     progress: bool
     resume: bool
+
+    def check(self, prefix: str) -> None:
+        check_torso(self.env, self.agent.torso)
 
 
 @dataclass(frozen=True)
@@ -61,6 +65,7 @@ class TaskRunConfig:
     env: EnvConfig
     agent: DQNConfig
     train: TrainConfig
+    quality: QualityConfig
     seed: int
     budget: int
     resume: bool
@@ -94,5 +99,5 @@ class TaskRunConfig:
 
 
 def _common(c: TaskCommand) -> dict[str, Any]:
-    keys = ("command", "env", "agent", "train", "seed", "budget", "resume")
+    keys = ("command", "env", "agent", "train", "quality", "seed", "budget", "resume")
     return {k: getattr(c, k) for k in keys}

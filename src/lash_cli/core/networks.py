@@ -17,23 +17,78 @@ from torch import nn
 
 from lash_cli.core.spaces import ObsSpec
 
-TORSOS = ("mlp",)
+TORSOS = ("mlp", "cnn")
+
+CELL_SCALE = 10.0
+"""Cells codes enter the cnn torso as numbers divided by this (MiniGrid's object codes run to
+10), as MiniGrid's reference agents feed them; a per-code embedding learned no better here and
+cost four times as much per step (docs/observations.md)."""
+PIXEL_STEM = (16, 4)
+"""(channels, kernel and stride) of the pixel torso's first convolution: one output per 4x4
+patch, a MiniGrid cell at the default tile size, so pixels then go through the cells stack."""
+CONV = ((16, 2),)
+"""(channels, stride) of the cnn torso's 3x3 convolutions, then the MLP widths. Small on
+purpose: what a step costs on the CPU per design is in docs/observations.md."""
 
 
 def torso_for(spec: ObsSpec, torso: str = "auto") -> str:
-    """The torso a spec gets: an MLP for flat vectors."""
+    """The torso a spec gets: an MLP for flat vectors, the cnn torso for cells and pixels."""
     if torso == "auto":
-        return "mlp"
+        return "mlp" if spec.kind == "vector" else "cnn"
     if torso not in TORSOS:
         raise ValueError(f"torso {torso!r} is unknown: allowed auto, {', '.join(TORSOS)}")
     return torso
 
 
+class Cells(nn.Module):
+    """(B, W, H, C) MiniGrid codes -> (B, C, W, H) floats."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x.float().div(CELL_SCALE).permute(0, 3, 1, 2)
+
+
+class Pixels(nn.Module):
+    """(B, H, W, 3) uint8 -> (B, 3, H, W) floats in [0, 1]."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x.float().div(255.0).permute(0, 3, 1, 2)
+
+
+class Flat(nn.Module):
+    """Any observation -> (B, dim) floats, for the MLP torso."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x.float().flatten(1)
+
+
+def _conv_out(size: int, stride: int) -> int:
+    return (size - 1) // stride + 1  # 3x3, padding 1
+
+
 def build(spec: ObsSpec, hidden: Sequence[int], out_dim: int, torso: str = "auto") -> nn.Sequential:
-    """Torso layers for ``spec`` followed by a linear layer to ``out_dim`` outputs."""
-    torso_for(spec, torso)
+    """Torso layers for ``spec`` followed by a linear layer to ``out_dim`` outputs. The cnn
+    torso: the cells embedding (or pixel scaling), ``CONV``, then the MLP widths."""
+    kind = torso_for(spec, torso)
     layers: list[nn.Module] = []
-    width = spec.dim
+    if kind == "mlp":
+        if spec.kind != "vector":
+            layers.append(Flat())
+        width = spec.dim
+    else:
+        if spec.kind == "vector":
+            raise ValueError("the cnn torso needs a grid, egocentric or pixel observation")
+        if spec.kind == "cells":
+            layers.append(Cells())
+            channels, size = spec.shape[-1], list(spec.shape[:2])
+        else:
+            out, k = PIXEL_STEM
+            layers += [Pixels(), nn.Conv2d(3, out, k, stride=k), nn.ReLU()]
+            channels, size = out, [(n - k) // k + 1 for n in spec.shape[:2]]
+        for out, stride in CONV:
+            layers += [nn.Conv2d(channels, out, 3, stride=stride, padding=1), nn.ReLU()]
+            channels, size = out, [_conv_out(n, stride) for n in size]
+        layers.append(nn.Flatten())
+        width = channels * size[0] * size[1]
     for h in hidden:
         layers += [nn.Linear(width, int(h)), nn.ReLU()]
         width = int(h)
@@ -41,15 +96,30 @@ def build(spec: ObsSpec, hidden: Sequence[int], out_dim: int, torso: str = "auto
     return nn.Sequential(*layers)
 
 
+def spec_of(arch: Mapping[str, Any]) -> ObsSpec:
+    """The observation spec a saved architecture was built for."""
+    if "obs_spec" in arch:
+        return ObsSpec.from_dict(dict(arch["obs_spec"]))
+    return ObsSpec.vector(int(arch["obs_dim"]))
+
+
 class QNetwork(nn.Module):
     """A shared torso with ``n_heads × n_actions`` outputs: one head per skill of a level (one
     head for a task)."""
 
-    def __init__(self, spec: ObsSpec, n_actions: int, n_heads: int, hidden: Sequence[int]) -> None:
+    def __init__(
+        self,
+        spec: ObsSpec,
+        n_actions: int,
+        n_heads: int,
+        hidden: Sequence[int],
+        torso: str = "auto",
+    ) -> None:
         super().__init__()
         self.spec, self.n_actions, self.n_heads = spec, n_actions, n_heads
         self.hidden = tuple(int(h) for h in hidden)
-        self.net = build(spec, self.hidden, n_heads * n_actions)
+        self.torso = torso_for(spec, torso)
+        self.net = build(spec, self.hidden, n_heads * n_actions, self.torso)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         return self.net(obs).view(-1, self.n_heads, self.n_actions)
@@ -57,26 +127,27 @@ class QNetwork(nn.Module):
     @torch.no_grad()
     def values(self, obs: np.ndarray) -> np.ndarray:
         """``(B, heads, actions)`` Q values of numpy observations."""
-        x = torch.as_tensor(obs, dtype=torch.float32).reshape(-1, *self.spec.shape)
+        x = torch.as_tensor(np.asarray(obs, self.spec.dtype)).reshape(-1, *self.spec.shape)
         return self(x).numpy()
 
     def arch(self) -> dict[str, Any]:
         return {
             "obs_dim": self.spec.dim,
+            "obs_spec": self.spec.to_dict(),
             "n_actions": self.n_actions,
             "n_heads": self.n_heads,
             "hidden": list(self.hidden),
-            "torso": "mlp",
+            "torso": self.torso,
         }
 
     @classmethod
     def from_arch(cls, arch: Mapping[str, Any]) -> QNetwork:
-        torso_for(ObsSpec.vector(int(arch["obs_dim"])), str(arch.get("torso", "mlp")))
         return cls(
-            ObsSpec.vector(int(arch["obs_dim"])),
+            spec_of(arch),
             int(arch["n_actions"]),
             int(arch["n_heads"]),
             [int(h) for h in arch["hidden"]],
+            str(arch.get("torso", "mlp")),
         )
 
 
@@ -84,13 +155,14 @@ class Encoder(nn.Module):
     """The Laplacian representation f: S → R^d. Column i approximates the eigenvector with the
     i-th smallest eigenvalue, so column 0 is close to constant and carries no skill."""
 
-    def __init__(self, spec: ObsSpec, d: int, hidden: Sequence[int]) -> None:
+    def __init__(self, spec: ObsSpec, d: int, hidden: Sequence[int], torso: str = "auto") -> None:
         super().__init__()
         if spec.dim < 1 or d < 1:
             raise ValueError(f"encoder needs obs_dim >= 1 and d >= 1, got {spec.dim}, {d}")
         self.spec, self.d = spec, int(d)
         self.hidden = tuple(int(h) for h in hidden)
-        self.net = build(spec, self.hidden, self.d)
+        self.torso = torso_for(spec, torso)
+        self.net = build(spec, self.hidden, self.d, self.torso)
 
     @property
     def obs_dim(self) -> int:
@@ -103,7 +175,7 @@ class Encoder(nn.Module):
     @torch.no_grad()
     def embed(self, obs: np.ndarray, batch_size: int = 65536) -> np.ndarray:
         """Embed numpy observations without gradients, for metrics, purposes and figures."""
-        x = np.asarray(obs, np.float32)
+        x = np.asarray(obs, self.spec.dtype)
         outs = [
             self(torch.from_numpy(x[i : i + batch_size])).numpy()
             for i in range(0, len(x), batch_size)
@@ -111,13 +183,21 @@ class Encoder(nn.Module):
         return np.concatenate(outs, axis=0) if outs else np.zeros((0, self.d), np.float32)
 
     def arch(self) -> dict[str, Any]:
-        return {"obs_dim": self.spec.dim, "d": self.d, "hidden": list(self.hidden), "torso": "mlp"}
+        return {
+            "obs_dim": self.spec.dim,
+            "obs_spec": self.spec.to_dict(),
+            "d": self.d,
+            "hidden": list(self.hidden),
+            "torso": self.torso,
+        }
 
     @classmethod
     def from_arch(cls, arch: Mapping[str, Any]) -> Encoder:
-        torso_for(ObsSpec.vector(int(arch["obs_dim"])), str(arch.get("torso", "mlp")))
         return cls(
-            ObsSpec.vector(int(arch["obs_dim"])), int(arch["d"]), [int(h) for h in arch["hidden"]]
+            spec_of(arch),
+            int(arch["d"]),
+            [int(h) for h in arch["hidden"]],
+            str(arch.get("torso", "mlp")),
         )
 
 

@@ -2,8 +2,10 @@
 
 :func:`state_key` is the one place that says which observations count as the same state, for
 every table keyed by state (the outcome model, plan tables, memos of frozen skills and
-purposes). Today the observation is exact and Markov, so its bytes are the key; an observation
-type that is not (an aliased view, pixels) supplies another key here."""
+purposes). Every observation lash builds is a deterministic function of the state, so equal
+bytes are at least the same view; where the observation is Markov (compact, grid, pixels)
+they are the same state. An egocentric view is not: two states that look alike from where the
+agent stands share a key, which is the aliasing docs/observations.md measures."""
 
 from __future__ import annotations
 
@@ -12,12 +14,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
+KINDS = ("vector", "cells", "image")
+"""vector: floats for an MLP; cells: MiniGrid codes per cell (uint8, last axis the channels);
+image: RGB pixels (uint8)."""
+
 
 @dataclass(frozen=True)
 class ObsSpec:
-    """The shape of one observation; a flat float vector today."""
+    """The shape, dtype and kind of one observation."""
 
     shape: tuple[int, ...]
+    dtype: str = "float32"
+    kind: str = "vector"
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"observation kind {self.kind!r} is unknown: allowed {KINDS}")
 
     @property
     def dim(self) -> int:
@@ -26,6 +38,19 @@ class ObsSpec:
     @classmethod
     def vector(cls, dim: int) -> ObsSpec:
         return cls((int(dim),))
+
+    def to_dict(self) -> dict[str, object]:
+        return {"shape": list(self.shape), "dtype": self.dtype, "kind": self.kind}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, object]) -> ObsSpec:
+        shape = d["shape"]
+        assert isinstance(shape, list)
+        return cls(tuple(int(s) for s in shape), str(d["dtype"]), str(d["kind"]))
+
+    def zeros(self, n: int) -> np.ndarray:
+        """An (n, *shape) array of this spec's dtype, for buffers and tables."""
+        return np.zeros((n, *self.shape), self.dtype)
 
 
 def state_key(obs: np.ndarray) -> bytes:

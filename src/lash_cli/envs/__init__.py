@@ -1,18 +1,46 @@
-"""MiniGrid worlds with a fixed layout, directional actions, a tabular state and the exact
-reachable state graph: ``minigrid_env`` (LashEnv), ``graph`` (StateGraph, enumerate_states)
-and :func:`make_env`, which builds an env with everything it needs."""
+"""MiniGrid worlds with a fixed layout: lash's own FourRooms and DoorKey (``minigrid_env``,
+LashEnv), any registered MiniGrid env (``world``, MiniGridWorld), their observations
+(``observe``), the reachable state graph (``graph``) and :func:`make_env`, which builds an env
+with everything it needs."""
 
 from __future__ import annotations
 
 from lash_cli.config.env import EnvConfig
-from lash_cli.envs.graph import StateGraph, enumerate_states
+from lash_cli.envs.graph import StateGraph, enumerate_states, visited_states
 from lash_cli.envs.minigrid_env import LashEnv
+from lash_cli.envs.world import MiniGridWorld, World, build_world
 
-__all__ = ["LashEnv", "StateGraph", "enumerate_states", "make_env"]
+__all__ = [
+    "LashEnv",
+    "MiniGridWorld",
+    "StateGraph",
+    "World",
+    "build_world",
+    "enumerate_states",
+    "make_env",
+    "visited_states",
+]
 
 
-def make_env(cfg: EnvConfig, *, reward_free: bool, seed: int | None = None) -> LashEnv:
-    """The env for cfg; random starts draw from its enumerated reachable states. No gymnasium
-    wrappers: they only cost time per step."""
-    starts = enumerate_states(cfg).states if cfg.random_start else None
-    return LashEnv(cfg, reward_free=reward_free, seed=seed, start_states=starts)
+def make_env(
+    cfg: EnvConfig,
+    *,
+    reward_free: bool,
+    seed: int | None = None,
+    max_states: int | None = None,
+) -> World:
+    """The env for cfg; random starts draw from its enumerated reachable states (at most
+    max_states of them; None: no limit). No gymnasium wrappers: they only cost time per step."""
+    starts = None
+    if cfg.random_start:
+        graph = enumerate_states(cfg, max_states)
+        if graph is None:
+            from lash_cli.core.errors import ConfigError
+
+            raise ConfigError(
+                f"env.random_start=true needs the reachable states, and {cfg.id or cfg.name} "
+                f"has more than quality.max_states={max_states}: raise it or set "
+                "env.random_start=false"
+            )
+        starts = graph.states
+    return build_world(cfg, reward_free=reward_free, seed=seed, start_states=starts)

@@ -1,19 +1,21 @@
-"""The reachable state graph of a LashEnv, found by breadth-first search over its deterministic
+"""The reachable state graph of a world, found by breadth-first search over its deterministic
 dynamics. It is the ground truth for the exact Laplacian, eigenvector exports and heatmaps."""
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 
 from lash_cli.config.env import EnvConfig
-from lash_cli.envs.minigrid_env import LashEnv
+from lash_cli.envs.world import World, build_world
 
-_TASK = {"fourrooms": "reach_goal", "doorkey": "open_door"}  # any: the graph ignores it
+_TASK = {"fourrooms": "reach_goal", "doorkey": "open_door", "minigrid": "reward"}
+"""A task per env name: the graph ignores it, so one value keys the cache."""
 
 
 @dataclass
@@ -32,6 +34,8 @@ class StateGraph:
     """Names of the state tuple's entries."""
     start: int
     """Index of the start state (always 0: BFS begins there)."""
+    exact: bool = True
+    """False for :func:`visited_states`: the states a run saw, with no successors."""
 
     @property
     def n_states(self) -> int:
@@ -81,28 +85,39 @@ class StateGraph:
         )
 
 
-def enumerate_states(cfg: EnvConfig) -> StateGraph:
-    """The reachable state graph of cfg's layout. Cached on (name, size, layout_seed), the only
-    fields that change the graph; each call returns its own copy, so callers may mutate it."""
-    return _enumerate(cfg.name, cfg.size, cfg.layout_seed).copy()
+def enumerate_states(cfg: EnvConfig, max_states: int | None = None) -> StateGraph | None:
+    """The reachable state graph of cfg's layout, or None when it has more than max_states
+    states. Cached on the fields that change the graph or its observations; each call returns
+    its own copy, so callers may mutate it. A state where discovery's episode ends (lava, a
+    wrong object) is absorbing: every action leaves it where it is."""
+    key = cfg.replace(max_steps=None, random_start=False, task=_TASK[cfg.name])
+    graph = _enumerate(key, max_states)
+    return None if graph is None else graph.copy()
 
 
 @functools.lru_cache(maxsize=32)
-def _enumerate(name: str, size: int, layout_seed: int) -> StateGraph:
-    cfg = EnvConfig(name, size, layout_seed, max_steps=None, random_start=False, task=_TASK[name])
-    env = LashEnv(cfg, reward_free=True)
+def _enumerate(cfg: EnvConfig, max_states: int | None) -> StateGraph | None:
+    env = build_world(cfg, reward_free=True)
     n_actions = len(env.action_names)
     start = env.start_state
     states = [start]
     index = {start: 0}
     rows: list[list[int]] = []
-    for state in states:  # grows while we iterate: the BFS queue
+    terminal: set[int] = set()
+    for i, state in enumerate(states):  # grows while we iterate: the BFS queue
+        if i in terminal:
+            rows.append([i] * n_actions)
+            continue
         row = []
         for action in range(n_actions):
-            nxt = env.successor(state, action)
+            nxt, ended = env.transition(state, action)
             if nxt not in index:
+                if max_states is not None and len(states) >= max_states:
+                    return None
                 index[nxt] = len(states)
                 states.append(nxt)
+            if ended:
+                terminal.add(index[nxt])
             row.append(index[nxt])
         rows.append(row)
     return StateGraph(
@@ -112,4 +127,23 @@ def _enumerate(name: str, size: int, layout_seed: int) -> StateGraph:
         obs=np.stack([env.obs_of(s) for s in states]),
         fields=env.state_fields,
         start=0,
+    )
+
+
+def visited_states(env: World, visits: Mapping[tuple[int, ...], int]) -> StateGraph:
+    """The states a run visited, as a graph without edges: what per-state exports and figures
+    show where the world is too large to enumerate."""
+    states = sorted(visits, key=lambda s: -visits[s])  # most visited first
+    start = env.start_state
+    if start in visits:
+        states.remove(start)
+    states.insert(0, start)
+    return StateGraph(
+        states=states,
+        index={s: i for i, s in enumerate(states)},
+        next_state=np.zeros((len(states), 0), np.int64),
+        obs=np.stack([env.obs_of(s) for s in states]),
+        fields=env.state_fields,
+        start=0,
+        exact=False,
     )

@@ -1,5 +1,6 @@
-"""LashEnv: a MiniGrid layout frozen by `layout_seed`, directional actions, a tabular state and a
-small float observation.
+"""LashEnv: lash's own wrapper of FourRooms and DoorKey: a layout frozen by `layout_seed`,
+directional actions, a small tabular state and, with env.obs=compact, the float vector the
+published results used (other observations come from :mod:`lash_cli.envs.observe`).
 
 The dynamics act directly on MiniGrid's own grid objects (`can_overlap`, `can_pickup`,
 `Door.toggle`) instead of calling `MiniGridEnv.step`, which builds an egocentric image on every
@@ -20,6 +21,7 @@ from minigrid.minigrid_env import MiniGridEnv
 
 from lash_cli.config.env import EnvConfig
 from lash_cli.core.spaces import ObsSpec
+from lash_cli.envs.observe import Layout, Scene, make_observer
 
 DIRECTION_NAMES = ("right", "down", "left", "up")
 """Actions 0..3, in MiniGrid's direction order (0=E, 1=S, 2=W, 3=N)."""
@@ -35,6 +37,7 @@ _NEVER = 2**62
 def _build_minigrid(cfg: EnvConfig) -> MiniGridEnv:
     if cfg.name == "fourrooms":
         return FourRoomsEnv(max_steps=_NEVER)
+    assert cfg.size is not None
     return DoorKeyEnv(size=cfg.size, max_steps=_NEVER)
 
 
@@ -72,8 +75,10 @@ class LashEnv(gym.Env[np.ndarray, np.int64]):
         self.cfg = cfg
         self.reward_free = reward_free
         self._doorkey = cfg.name == "doorkey"
-        self._size = cfg.size
-        self._scale = 1.0 / (cfg.size - 1)
+        assert cfg.size is not None
+        self._size: int = cfg.size
+        self._scale = 1.0 / (self._size - 1)
+        assert cfg.episode_length is not None
         self._episode_length = cfg.episode_length
         self._steps: int | None = None  # None until the first reset()
 
@@ -82,16 +87,22 @@ class LashEnv(gym.Env[np.ndarray, np.int64]):
         if self._doorkey:
             self.action_names += ("pickup", "toggle")
             self.state_fields += ("dir", "has_key", "door_open")
-        self.obs_dim = 8 if self._doorkey else 2
-        self.obs_spec = ObsSpec.vector(self.obs_dim)
         self.action_space = spaces.Discrete(len(self.action_names))
-        low = np.zeros(self.obs_dim, dtype=np.float32)
-        high = np.ones(self.obs_dim, dtype=np.float32)
-        low[:2], high[:2] = -0.5, 0.5
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
-
         self._mg = _build_minigrid(cfg)
         self._build_layout()
+        self.layout = Layout(self._mg, [self._key, self._door] if self._doorkey else [])
+        if cfg.obs == "compact":
+            self._observe = None
+            self.obs_spec = ObsSpec.vector(8 if self._doorkey else 2)
+            low = np.zeros(self.obs_spec.dim, dtype=np.float32)
+            high = np.ones(self.obs_spec.dim, dtype=np.float32)
+            low[:2], high[:2] = -0.5, 0.5
+            self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        else:
+            self._observe = make_observer(cfg.obs, self.layout, cfg.tile_size)
+            self.obs_spec = self._observe.spec
+            self.observation_space = spaces.Box(0, 255, self.obs_spec.shape, dtype=np.uint8)
+        self.obs_dim = self.obs_spec.dim
         self.start_state: tuple[int, ...] = self.state
         """The layout's fixed start (MiniGrid's start cell and, for DoorKey, its start dir)."""
         self._start_dir = self._mg.agent_dir
@@ -149,8 +160,22 @@ class LashEnv(gym.Env[np.ndarray, np.int64]):
             return (x, y)
         return (x, y, mg.agent_dir, int(mg.carrying is not None), int(self._door.is_open))
 
+    def scene(self, state: tuple[int, ...]) -> Scene:
+        """What a state shows. FourRooms' state has no direction (its moves make it irrelevant):
+        the agent is drawn facing right."""
+        if not self._doorkey:
+            return Scene(state[0], state[1], 0, None, ())
+        key = self._key.encode()
+        door = (self._door.encode()[0], self._door.encode()[1], 0 if state[4] else 2)
+        objects = [(*self.door_pos, door)]
+        if not state[3]:
+            objects.append((*self.key_pos, key))
+        return Scene(state[0], state[1], state[2], key if state[3] else None, tuple(objects))
+
     def obs_of(self, state: tuple[int, ...]) -> np.ndarray:
-        """The float32 observation of a tabular state, without touching the env."""
+        """The observation of a tabular state, without touching the env."""
+        if self._observe is not None:
+            return self._observe(self.scene(state))
         obs = np.zeros(self.obs_dim, dtype=np.float32)
         obs[0] = state[0] * self._scale - 0.5
         obs[1] = state[1] * self._scale - 0.5
@@ -216,6 +241,10 @@ class LashEnv(gym.Env[np.ndarray, np.int64]):
         nxt = self.state
         self.set_state(saved)
         return nxt
+
+    def transition(self, state: tuple[int, ...], action: int) -> tuple[tuple[int, ...], bool]:
+        """(next state, whether discovery's episode ends there): these worlds never end one."""
+        return self.successor(state, action), False
 
     # -- dynamics -------------------------------------------------------------------------------
 
@@ -299,6 +328,7 @@ class LashEnv(gym.Env[np.ndarray, np.int64]):
         """A JSON-serialisable description of the MDP, for manifests and metrics."""
         spec: dict[str, Any] = {
             "name": self.cfg.name,
+            "id": None,
             "size": self.cfg.size,
             "layout_seed": self.cfg.layout_seed,
             "max_steps": self._episode_length,
@@ -309,6 +339,12 @@ class LashEnv(gym.Env[np.ndarray, np.int64]):
             "n_actions": len(self.action_names),
             "action_names": list(self.action_names),
             "state_fields": list(self.state_fields),
+            "obs": self.cfg.obs,
+            "actions": "directional",
+            "interactions": None,
+            "tile_size": self.cfg.tile_size,
+            "markov": True,
+            "obs_spec": self.obs_spec.to_dict(),
             "obs_dim": self.obs_dim,
         }
         if self._doorkey:

@@ -7,22 +7,41 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from lash_cli.core.networks import Encoder
 
+DENSE_MAX = 6000
+"""Graphs up to this many states are solved densely (exact to rounding); larger ones by
+sparse shift-invert Lanczos, since a dense n x n matrix costs 8 n^2 bytes and n^3 time."""
 
-def exact_eigenvectors(laplacian: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """The k smallest eigenpairs of a symmetric Laplacian: eigenvalues (k,) ascending and unit-norm
-    eigenvectors (n, k). Signs are fixed (largest-magnitude entry positive) so exports and
-    heatmaps are reproducible."""
-    lap = np.asarray(laplacian, np.float64)
-    if lap.ndim != 2 or lap.shape[0] != lap.shape[1]:
-        raise ValueError(f"laplacian must be square, got shape {lap.shape}")
-    n = lap.shape[0]
+
+def exact_eigenvectors(
+    laplacian: np.ndarray | sp.spmatrix, k: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The k smallest eigenpairs of a symmetric Laplacian (dense or sparse): eigenvalues (k,)
+    ascending and unit-norm eigenvectors (n, k). Signs are fixed (largest-magnitude entry
+    positive) so exports and heatmaps are reproducible."""
+    if laplacian.ndim != 2 or laplacian.shape[0] != laplacian.shape[1]:
+        raise ValueError(f"laplacian must be square, got shape {laplacian.shape}")
+    n = laplacian.shape[0]
     if not 1 <= k <= n:
         raise ValueError(f"k must be in [1, {n}], got {k}")
-    eigvals, eigvecs = np.linalg.eigh(0.5 * (lap + lap.T))
-    eigvals, eigvecs = eigvals[:k], eigvecs[:, :k]
+    if sp.issparse(laplacian) and n > DENSE_MAX and k < n - 1:
+        lap_s = sp.csc_matrix(laplacian, dtype=np.float64)
+        # shift just below 0: L is positive semi-definite, so its smallest eigenvalues are
+        # the largest of (L + 0.01 I)^-1
+        eigvals, eigvecs = spla.eigsh(lap_s, k=k, sigma=-0.01, which="LM")
+        order = np.argsort(eigvals)
+        eigvals, eigvecs = eigvals[order], eigvecs[:, order]
+    else:
+        lap = np.asarray(
+            laplacian.toarray() if sp.issparse(laplacian) else laplacian,  # type: ignore[union-attr]
+            np.float64,
+        )
+        eigvals, eigvecs = np.linalg.eigh(0.5 * (lap + lap.T))
+        eigvals, eigvecs = eigvals[:k], eigvecs[:, :k]
     eigvecs = eigvecs / np.linalg.norm(eigvecs, axis=0, keepdims=True)
     peak = eigvecs[np.abs(eigvecs).argmax(axis=0), np.arange(k)]
     eigvecs = eigvecs * np.where(peak < 0, -1.0, 1.0)
@@ -88,7 +107,7 @@ def eigenvalue_groups(eigvals: np.ndarray, rel_tol: float = 0.1) -> list[list[in
 def quality(
     encoder: Encoder,
     obs: np.ndarray,
-    laplacian: np.ndarray,
+    laplacian: np.ndarray | sp.spmatrix,
     ks: Sequence[int] = (4, 8),
     rel_tol: float = 0.1,
 ) -> dict[str, float]:
@@ -97,9 +116,9 @@ def quality(
     Row i of ``obs`` must be state i of ``laplacian``. Keys: ``overlap_<k>`` (first k spans, for
     k <= d), ``cosine_<i>`` (i = 1..d, 1 = constant), ``group_overlap_<i>-<j>`` (1-based inclusive
     eigenvalue groups of near-equal eigenvalues within the first d; singletons included)."""
-    learned = encoder.embed(np.asarray(obs, np.float32)).astype(np.float64)
+    learned = encoder.embed(obs).astype(np.float64)
     n, d = learned.shape
-    lap = np.asarray(laplacian)
+    lap = laplacian
     if lap.shape != (n, n):
         raise ValueError(f"obs has {n} rows but the laplacian is {lap.shape}")
     k_max = min(d, n)

@@ -30,11 +30,11 @@ ProgressFn = Callable[[int], None]
 CheckpointFn = Callable[[int, Encoder], None]
 
 
-def build_encoder(cfg: LaplacianConfig, spec: ObsSpec, seed: int) -> Encoder:
+def build_encoder(cfg: LaplacianConfig, spec: ObsSpec, seed: int, torso: str) -> Encoder:
     """A fresh encoder whose initial weights depend on ``seed`` only, without disturbing the
     caller's global torch RNG."""
     with seeded(seed):
-        return Encoder(spec, cfg.d, cfg.hidden)
+        return Encoder(spec, cfg.d, cfg.hidden, torso)
 
 
 class LaplacianLearner:
@@ -96,6 +96,7 @@ def train_laplacian(
     buffer: TrajectoryBuffer,
     *,
     seed: int,
+    torso: str,
     encoder: Encoder | None = None,
     log: LogFn | None = None,
     progress: ProgressFn | None = None,
@@ -112,13 +113,12 @@ def train_laplacian(
     Returns the encoder in eval mode and final stats (plain floats)."""
     if len(buffer) < 2:
         raise ValueError(f"the trajectory buffer holds {len(buffer)} states; need at least 2")
-    obs_dim = int(buffer.obs.shape[1])
     if encoder is None:
-        encoder = build_encoder(cfg, ObsSpec.vector(obs_dim), seed)
-    elif encoder.obs_dim != obs_dim or encoder.d != cfg.d:
+        encoder = build_encoder(cfg, buffer.spec, seed, torso)
+    elif encoder.spec != buffer.spec or encoder.d != cfg.d:
         raise ValueError(
-            f"warm-start encoder maps {encoder.obs_dim} -> {encoder.d}, "
-            f"but the buffer has obs_dim {obs_dim} and laplacian.d is {cfg.d}"
+            f"warm-start encoder maps {encoder.spec.shape} -> {encoder.d}, "
+            f"but the buffer holds {buffer.spec.shape} and laplacian.d is {cfg.d}"
         )
     learner = LaplacianLearner(cfg, encoder, seed)
     d = cfg.d

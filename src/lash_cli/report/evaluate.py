@@ -118,7 +118,7 @@ def draw_figures(
         if r.command != "discover":
             continue
         spec = r.metrics["env"]
-        key = f"{spec['name']}{spec['size']}_{spec['layout_seed']}"
+        key = f"{spec.get('id') or spec['name'] + str(spec['size'])}_{spec['layout_seed']}"
         if per_env.get(key, 0) >= cfg.discover_figures:
             continue
         per_env[key] = per_env.get(key, 0) + 1
@@ -131,7 +131,11 @@ def draw_figures(
         console.print(f"drawing eigenvectors, skills and random walks of {r.path}")
         for level in range(1, dag.n_levels + 1):
             save(plots.eigenvector_figure(r.path, spec, level), f"{name}_eigenvectors_level{level}")
-            save(plots.skill_policy_figure(dag, spec, level), f"{name}_skills_level{level}")
+            csv = r.path / f"level_{level}" / "eigenvectors.csv"
+            save(
+                plots.skill_policy_figure(dag, spec, level, [csv] if csv.is_file() else []),
+                f"{name}_skills_level{level}",
+            )
         if cfg.walk_steps:
             save(plots.walk_figure(dag, spec, cfg.walk_steps, cfg.seed), f"{name}_random_walks")
     return written

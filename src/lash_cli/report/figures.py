@@ -21,30 +21,40 @@ from lash_cli.envs.graph import StateGraph  # noqa: E402
 
 
 def _panels(graph: StateGraph) -> list[tuple[str, np.ndarray]]:
-    """(title, boolean mask over states) per panel."""
-    if "has_key" not in graph.fields:
-        return [("", np.ones(graph.n_states, bool))]
-    k = graph.table()[:, graph.fields.index("has_key")]
-    return [("without key", k == 0), ("with key", k == 1)]
+    """(title, boolean mask over states) per panel: split by what the agent carries."""
+    for field, (empty, full) in (
+        ("has_key", ("without key", "with key")),
+        ("carrying", ("carrying nothing", "carrying an object")),
+    ):
+        if field in graph.fields:
+            k = graph.table()[:, graph.fields.index(field)]
+            if (k > 0).any():
+                return [(empty, k == 0), (full, k > 0)]
+    return [("", np.ones(graph.n_states, bool))]
 
 
 def cell_grid(
-    graph: StateGraph, values: np.ndarray, mask: np.ndarray, size: int, reduce: str
+    graph: StateGraph,
+    values: np.ndarray,
+    mask: np.ndarray,
+    shape: tuple[int, ...],
+    reduce: str,
 ) -> np.ndarray:
-    """``(size, size)`` array of ``values`` reduced per cell over the states in ``mask``;
+    """``(height, width)`` array of ``values`` reduced per cell over the states in ``mask``;
     cells with no such state are NaN."""
     table = graph.table()
     xs, ys = table[mask, 0], table[mask, 1]
     v = np.asarray(values, np.float64)[mask]
-    grid = np.full((size, size), np.nan)
+    h, w = shape[0], shape[1]
+    grid = np.full((h, w), np.nan)
     if reduce == "sum":
         grid[:] = 0.0
         np.add.at(grid, (ys, xs), v)
         grid[grid == 0] = np.nan
     elif reduce == "max":
-        flat = np.full(size * size, -np.inf)
-        np.maximum.at(flat, ys * size + xs, v)
-        grid = np.where(np.isfinite(flat), flat, np.nan).reshape(size, size)
+        flat = np.full(h * w, -np.inf)
+        np.maximum.at(flat, ys * w + xs, v)
+        grid = np.where(np.isfinite(flat), flat, np.nan).reshape(h, w)
     else:
         raise ValueError(f"reduce={reduce!r}: allowed max, sum")
     return grid
@@ -61,10 +71,9 @@ def grid_figure(
     label: str = "",
 ) -> Figure:
     """One heatmap panel per ``has_key`` value; walls in dark grey, unreachable cells blank."""
-    size = walls.shape[0]
     panels = _panels(graph)
     fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4), squeeze=False)
-    grids = [cell_grid(graph, values, m, size, reduce) for _, m in panels]
+    grids = [cell_grid(graph, values, m, walls.shape, reduce) for _, m in panels]
     finite = np.concatenate([g[np.isfinite(g)] for g in grids] or [np.zeros(1)])
     lo, hi = (finite.min(), finite.max()) if finite.size else (0.0, 1.0)
     norm: Any = None

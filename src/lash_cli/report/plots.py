@@ -13,8 +13,9 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from lash_cli.config import defaults
 from lash_cli.config.env import EnvConfig
-from lash_cli.envs import StateGraph, enumerate_states, make_env
+from lash_cli.envs import StateGraph, build_world, enumerate_states, make_env, visited_states
 from lash_cli.report.figures import _panels, cell_grid, plt, visits_array
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
@@ -26,6 +27,28 @@ LETTERS = {"pickup": "P", "toggle": "U"}
 
 def env_config(spec: Mapping[str, Any]) -> EnvConfig:
     return EnvConfig.from_spec(spec)
+
+
+def figure_states(
+    cfg: EnvConfig,
+    csvs: Sequence[Path] = (),
+    visits: Mapping[tuple[int, ...], int] | None = None,
+) -> StateGraph:
+    """The states a per-state figure draws: every reachable one where the world has at most
+    quality.max_states, else those the CSVs list or a walk visited."""
+    graph = enumerate_states(cfg, int(defaults("quality/default")["max_states"]))
+    if graph is not None:
+        return graph
+    env = build_world(cfg, reward_free=True)
+    n = len(env.state_fields)
+    seen: dict[tuple[int, ...], int] = dict(visits or {})
+    for path in csvs:
+        with open(path) as f:
+            reader = csv.reader(f)
+            next(reader)
+            for row in reader:
+                seen.setdefault(tuple(int(v) for v in row[:n]), 1)
+    return visited_states(env, seen)
 
 
 def _heat_axes(n_rows: int, n_cols: int, size: float = 2.6) -> tuple[Figure, np.ndarray]:
@@ -52,11 +75,10 @@ def heat_rows(
 
     panels = _panels(graph)
     fig, axes = _heat_axes(len(rows), len(panels))
-    size = walls.shape[0]
     colormap = matplotlib.colormaps[cmap].copy()
     colormap.set_bad((1, 1, 1, 0))  # transparent: the walls drawn below stay visible
     for i, (name, values) in enumerate(rows):
-        grids = [cell_grid(graph, values, mask, size, reduce) for _, mask in panels]
+        grids = [cell_grid(graph, values, mask, walls.shape, reduce) for _, mask in panels]
         finite = np.concatenate([g[np.isfinite(g)] for g in grids])
         kwargs: dict[str, Any] = {}
         if finite.size:
@@ -97,7 +119,7 @@ def eigenvector_figure(run: Path, spec: Mapping[str, Any], level: int) -> Figure
     if not path.is_file():
         return None
     cfg = env_config(spec)
-    graph = enumerate_states(cfg)
+    graph = figure_states(cfg, [path])
     columns = read_state_csv(path, graph)
     rows = [(name, v) for name, v in columns.items() if name != "f1"]
     walls = make_env(cfg, reward_free=True).walls()
@@ -120,7 +142,7 @@ def random_walk_visits(
     env = make_env(cfg, reward_free=True, seed=seed)
     walker = Walker(env, dag.up_to(levels), max_node_steps=1000)
     explore(walker, RandomExplorer(), steps, np.random.default_rng(seed))
-    graph = enumerate_states(cfg)
+    graph = figure_states(cfg, visits=walker.visits)
     return graph, visits_array(graph, walker.visits), env.walls()
 
 
@@ -150,12 +172,14 @@ def _skill_label(dag: SkillDAG, node: int) -> str:
     return f"{s.level}{'+' if s.sign > 0 else '-'}{s.eigenvector}"
 
 
-def skill_policy_figure(dag: SkillDAG, spec: Mapping[str, Any], level: int) -> Figure:
+def skill_policy_figure(
+    dag: SkillDAG, spec: Mapping[str, Any], level: int, csvs: Sequence[Path] = ()
+) -> Figure:
     """Each skill of ``level`` as its greedy choice per cell: arrows for moves, P pickup,
     U unlock (toggle), L<l><sign> for a lower-level skill; DoorKey panels split by has_key, door
     closed, the most frequent choice over the four facings."""
     cfg = env_config(spec)
-    graph = enumerate_states(cfg)
+    graph = figure_states(cfg, csvs)
     walls = make_env(cfg, reward_free=True).walls()
     table = graph.table()
     skills = [s for s in dag.skills if s.level == level]
@@ -269,7 +293,7 @@ def policy_visitation_figure(runs: Sequence[Any], env: str, method: str) -> Figu
     if not paths:
         return None
     cfg = env_config(runs[0].metrics["env"])
-    graph = enumerate_states(cfg)
+    graph = figure_states(cfg, paths)
     total = np.zeros(graph.n_states)
     learning = np.zeros(graph.n_states)
     for p in paths:

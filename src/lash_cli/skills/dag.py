@@ -36,7 +36,7 @@ class PlanTable:
     (``skills.learner=planned``): exact where the skill phase saw the state, so execution looks
     here first and asks the network only elsewhere."""
 
-    obs: np.ndarray  # (S, obs_dim)
+    obs: np.ndarray  # (S, *shape)
     q: np.ndarray  # (S, heads, n_actions), finite
     _rows: dict[bytes, int] = field(default_factory=dict, repr=False)
 
@@ -65,20 +65,16 @@ class SkillDAG:
         env_spec: dict[str, Any],
         primitive_names: tuple[str, ...],
         state_fields: tuple[str, ...],
-        obs_dim: int,
+        spec: ObsSpec,
     ) -> None:
         self.env_spec = env_spec
         self.primitive_names = tuple(primitive_names)
         self.state_fields = tuple(state_fields)
-        self.obs_dim = obs_dim
+        self.spec = spec
         self.levels: list[Level] = []
         self.skills: list[Skill] = []
         self._q_memo: dict[tuple[int, bytes], np.ndarray] = {}
         self.env_steps: int | None = None  # reward-free env steps spent discovering it
-
-    @property
-    def spec(self) -> ObsSpec:
-        return ObsSpec.vector(self.obs_dim)
 
     @property
     def n_primitives(self) -> int:
@@ -112,7 +108,7 @@ class SkillDAG:
 
     def up_to(self, levels: int) -> SkillDAG:
         """The DAG of levels 1..levels only (shares the frozen networks)."""
-        dag = SkillDAG(self.env_spec, self.primitive_names, self.state_fields, self.obs_dim)
+        dag = SkillDAG(self.env_spec, self.primitive_names, self.state_fields, self.spec)
         for level in self.levels[:levels]:
             dag.add_level(level, [s for s in self.skills if s.level == level.level])
         return dag
@@ -130,7 +126,7 @@ class SkillDAG:
                 q = level.plans[s.network].q[row, s.head]
             else:
                 with torch.no_grad():
-                    x = torch.as_tensor(obs, dtype=torch.float32)[None]
+                    x = torch.as_tensor(np.asarray(obs, self.spec.dtype))[None]
                     q = level.networks[s.network](x)[0, s.head].numpy()
             self._q_memo[key] = q
         return q
@@ -145,4 +141,5 @@ class SkillDAG:
     def eigenvectors(self, level: int, obs: np.ndarray) -> np.ndarray:
         """The level's representation ``f(s)``, shape ``(n, d)``."""
         with torch.no_grad():
-            return self.levels[level - 1].encoder(torch.as_tensor(obs, dtype=torch.float32)).numpy()
+            x = torch.as_tensor(np.asarray(obs, self.spec.dtype))
+            return self.levels[level - 1].encoder(x).numpy()

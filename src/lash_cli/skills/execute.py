@@ -14,7 +14,7 @@ import numpy as np
 
 from lash_cli.buffers import TrajectoryBuffer
 from lash_cli.core.decisions import DecisionHook, Outcome
-from lash_cli.envs.minigrid_env import LashEnv
+from lash_cli.envs.world import World
 from lash_cli.skills.dag import SkillDAG
 
 
@@ -23,7 +23,7 @@ class Walker:
 
     def __init__(
         self,
-        env: LashEnv,
+        env: World,
         dag: SkillDAG,
         *,
         max_node_steps: int,

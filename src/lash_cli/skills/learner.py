@@ -99,7 +99,7 @@ class DQNSkills:
                 f"skill{i}": Head(c, PurposeReward(purpose, slice(i, i + 1)))
                 for i, c in enumerate(self.critics)
             }
-        replay = make_replay(cfg, dag.obs_dim)
+        replay = make_replay(cfg, dag.spec)
         self.learner = OffPolicyLearner(heads, replay, cfg, epsilon, steps, rng, log)
         self.learner.log_offset = self.start
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lash_cli.core.spaces import state_key
+from lash_cli.core.spaces import ObsSpec, state_key
 from lash_cli.core.state import State
 
 _TABLES = (("_next", -1), ("_steps", 1), ("_seen_at", 0), ("_explored", 0))
@@ -31,8 +31,8 @@ class OutcomeModel:
     ``level`` and ``exploring`` describe the phase now running; every outcome recorded is
     stamped with them."""
 
-    def __init__(self, obs_dim: int) -> None:
-        self.obs_dim = obs_dim
+    def __init__(self, spec: ObsSpec) -> None:
+        self.spec = spec
         self.index: dict[bytes, int] = {}
         self.n_states = 0
         self.n_nodes = 0  # columns in use: 1 + the largest node seen
@@ -40,7 +40,7 @@ class OutcomeModel:
         self.explored_pairs = 0  # of those, the ones exploration ran: grows when it learns
         self.level = 0
         self.exploring = True
-        self._obs = np.zeros((0, obs_dim), np.float32)
+        self._obs = spec.zeros(0)
         self._next = np.full((0, 0), -1, np.int64)
         self._steps = np.ones((0, 0), np.int64)
         self._seen_at = np.zeros((0, 0), np.int64)  # level of each pair's last sighting
@@ -59,9 +59,9 @@ class OutcomeModel:
             new = np.full((rows, cols), fill, np.int64)
             new[:r, :c] = getattr(self, name)
             setattr(self, name, new)
-        for name, shape in (("_obs", (rows, self.obs_dim)), ("_known", rows), ("_visits", rows)):
+        for name in ("_obs", "_known", "_visits"):
             old = getattr(self, name)
-            new = np.zeros(shape, old.dtype)
+            new = np.zeros((rows, *old.shape[1:]), old.dtype)
             new[:r] = old
             setattr(self, name, new)
 
@@ -109,7 +109,7 @@ class OutcomeModel:
         self.add(obs, node, next_obs, steps)
 
     def observations(self) -> np.ndarray:
-        """``(S, obs_dim)``: the states in index order."""
+        """``(S, *shape)``: the states in index order."""
         return self._obs[: self.n_states]
 
     def visits(self) -> np.ndarray:
@@ -146,7 +146,7 @@ class OutcomeModel:
         }
 
     def load_state_dict(self, state: State) -> None:
-        self._obs = np.array(state["obs"], np.float32)
+        self._obs = np.array(state["obs"], self.spec.dtype)
         for name, _ in _TABLES:
             setattr(self, name, np.array(state[name[1:]], np.int64))
         self._known = np.array(state["known"], bool)

@@ -37,7 +37,8 @@ class EigenPurpose:
         v = self._memo.get(key)
         if v is None:
             with torch.no_grad():
-                full = self.encoder(torch.as_tensor(obs, dtype=torch.float32)[None])[0]
+                x = torch.as_tensor(np.asarray(obs, self.encoder.spec.dtype))[None]
+                full = self.encoder(x)[0]
             v = full.numpy()[self.columns] * self.weights
             self._memo[key] = v
         return v

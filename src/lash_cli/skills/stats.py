@@ -14,7 +14,8 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from lash_cli.envs.minigrid_env import LashEnv
+from lash_cli.core.spaces import ObsSpec
+from lash_cli.envs.world import World
 from lash_cli.skills.dag import Skill, SkillDAG
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.model import OutcomeModel
@@ -26,15 +27,17 @@ class GroundTruth:
     """What running a node from a fresh episode at a state does: the deterministic world's
     truth, found by teleporting there once and kept in an
     :class:`~lash_cli.skills.model.OutcomeModel` of its own (never the run's: teleporting to a
-    state is not exploring it)."""
+    state is not exploring it). Its "observations" are the tabular states themselves, so it is
+    exact also where the agent's observation aliases states (egocentric views)."""
 
     def __init__(self, walker: Walker) -> None:
         self.walker = walker
-        self.model = OutcomeModel(walker.dag.obs_dim)
+        fields = len(walker.dag.state_fields)
+        self.model = OutcomeModel(ObsSpec((fields,), "int64"))
         self.states: list[State] = []  # tabular state of each model index
 
     def id(self, state: State) -> int:
-        s = self.model.intern(self.walker.env.obs_of(state))
+        s = self.model.intern(np.asarray(state, np.int64))
         if s == len(self.states):
             self.states.append(state)
         return s
@@ -47,7 +50,7 @@ class GroundTruth:
         self.walker.teleport(self.states[s])
         out = self.walker.run(node)
         s2 = self.id(out.state)
-        self.model.add(self.model.observations()[s], node, out.obs, out.steps)
+        self.model.add(self.model.observations()[s], node, self.model.observations()[s2], out.steps)
         return s2
 
 
@@ -74,8 +77,27 @@ def _room(state: State, size: int) -> tuple[bool, bool]:
     return state[0] > size // 2, state[1] > size // 2
 
 
+def _object_effects(
+    fields: Sequence[str], starts: Sequence[State], ends: Sequence[State]
+) -> dict[str, float]:
+    """Shares of starts from which a skill picked something up (among starts carrying nothing)
+    and opened a door (among starts with a closed door)."""
+    carry = fields.index("carrying")
+    doors = [i for i, f in enumerate(fields) if f.startswith("door")]
+    empty = [k for k, st in enumerate(starts) if st[carry] == 0]
+    closed = [k for k, st in enumerate(starts) if any(st[i] != 0 for i in doors)]
+
+    def opened(k: int) -> bool:
+        return any(starts[k][i] != 0 and ends[k][i] == 0 for i in doors)
+
+    return {
+        "picks_up": float(np.mean([ends[k][carry] > 0 for k in empty])) if empty else float("nan"),
+        "opens_door": float(np.mean([opened(k) for k in closed])) if closed else float("nan"),
+    }
+
+
 def skill_stats(
-    env: LashEnv,
+    env: World,
     dag: SkillDAG,
     starts: Sequence[State],
     max_node_steps: int,
@@ -123,7 +145,9 @@ def skill_stats(
             "optimality": float(g.sum() / b.sum()) if b.sum() > 0 else float("nan"),
             "mean_steps": float(np.mean(steps)),
         }
-        if "has_key" in fields:
+        if "carrying" in fields:  # any MiniGrid world: what the skill did to its objects
+            stats.update(_object_effects(fields, starts, ends))
+        elif "has_key" in fields:
             for name in ("has_key", "door_open"):
                 i = fields.index(name)
                 without = [k for k, st in enumerate(starts) if not st[i]]

@@ -14,12 +14,13 @@ import json
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 from safetensors import SafetensorError
 from safetensors.torch import load, save
 
 from lash_cli.core.errors import ConfigError
-from lash_cli.core.networks import Encoder, QNetwork
+from lash_cli.core.networks import Encoder, QNetwork, spec_of
 from lash_cli.runs import atomic_write_bytes, atomic_write_text
 from lash_cli.skills.dag import Level, PlanTable, Skill, SkillDAG
 
@@ -105,7 +106,11 @@ def save_dag(dag: SkillDAG, folder: Path, config: dict[str, Any] | None = None) 
         "format": FORMAT,
         "schema_version": SCHEMA_VERSION,
         "env": dag.env_spec,
-        "state_spec": {"fields": list(dag.state_fields), "obs_dim": dag.obs_dim},
+        "state_spec": {
+            "fields": list(dag.state_fields),
+            "obs_dim": dag.spec.dim,
+            "obs_spec": dag.spec.to_dict(),
+        },
         "action_spec": {"primitives": list(dag.primitive_names)},
         "levels": levels,
         "nodes": nodes,
@@ -172,10 +177,11 @@ def _load_plan(path: Path, sha256: str | None, net: QNetwork) -> PlanTable:
     if set(state) != {"obs", "q"}:
         raise DAGError(f"{path} holds tensors {sorted(state)}, expected ['obs', 'q']")
     obs, q = state["obs"].numpy(), state["q"].numpy()
-    if obs.ndim != 2 or q.shape != (len(obs), net.n_heads, net.n_actions):
+    fits = obs.shape[1:] == net.spec.shape and obs.dtype == np.dtype(net.spec.dtype)
+    if not fits or q.shape != (len(obs), net.n_heads, net.n_actions):
         raise DAGError(
             f"{path}: obs {tuple(obs.shape)} and q {tuple(q.shape)} do not fit "
-            f"{net.n_heads} heads over {net.n_actions} actions"
+            f"{net.n_heads} heads over {net.n_actions} actions on observations {net.spec.shape}"
         )
     return PlanTable(obs=obs, q=q)
 
@@ -216,7 +222,7 @@ def load_dag(folder: Path | str) -> SkillDAG:
     try:
         primitives = tuple(m["action_spec"]["primitives"])
         dag = SkillDAG(
-            m["env"], primitives, tuple(m["state_spec"]["fields"]), int(m["state_spec"]["obs_dim"])
+            m["env"], primitives, tuple(m["state_spec"]["fields"]), spec_of(m["state_spec"])
         )
         skills_by_node = {n["id"]: n for n in m["nodes"] if n["kind"] == "skill"}
         for n in m["nodes"][: len(primitives)]:
