@@ -30,6 +30,7 @@ import torch  # noqa: E402
 from lash_cli.buffers import TrajectoryBuffer  # noqa: E402
 from lash_cli.config.env import EnvConfig  # noqa: E402
 from lash_cli.config.laplacian import LaplacianConfig  # noqa: E402
+from lash_cli.core import networks  # noqa: E402
 from lash_cli.core.networks import Encoder  # noqa: E402
 from lash_cli.envs import enumerate_states, make_env  # noqa: E402
 from lash_cli.laplacian.exact import eigenvalue_groups, exact_eigenvectors, quality  # noqa: E402
@@ -85,6 +86,7 @@ def run_one(
     laplacian: np.ndarray,
     seed: int,
     eval_every: int,
+    torso: str = "auto",
 ) -> dict[str, Any]:
     curve: list[dict[str, float]] = []
     clock = {"start": time.perf_counter(), "paused": 0.0}
@@ -97,8 +99,8 @@ def run_one(
         curve.append(point)
         clock["paused"] += time.perf_counter() - t0
 
-    cfg.log_every = eval_every
-    encoder, stats = train_laplacian(cfg, buffer, seed=seed, torso="auto", checkpoint=checkpoint)
+    cfg = cfg.replace(log_every=eval_every)
+    encoder, stats = train_laplacian(cfg, buffer, seed=seed, torso=torso, checkpoint=checkpoint)
     final = quality(encoder, obs, laplacian, ks=(4, 8))
     return {
         "config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(cfg).items()},
@@ -147,6 +149,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--obs", nargs="+", default=["compact"], help="env.obs values: compact grid pixels"
     )
+    parser.add_argument("--torso", default="auto", choices=("auto", "mlp", "cnn"))
+    parser.add_argument(
+        "--no-centre", action="store_true", help="design study: grids and frames not centred"
+    )
+    parser.add_argument("--cell-scale", type=float, default=None, help="design study")
+    parser.add_argument("--pixel-scale", type=float, default=None, help="design study")
     parser.add_argument("--seeds", nargs="+", type=int, default=[0])
     parser.add_argument("--transitions", type=int, default=200_000)
     parser.add_argument("--episode-length", type=int, default=100)
@@ -162,6 +170,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
+    networks.CENTRE = not args.no_centre
+    if args.cell_scale is not None:
+        networks.CELL_SCALE = args.cell_scale
+    if args.pixel_scale is not None:
+        networks.PIXEL_SCALE = args.pixel_scale
 
     env_cfgs = {
         obs: EnvConfig.of(
@@ -195,7 +208,13 @@ def main(argv: list[str] | None = None) -> int:
             for objective in args.objectives:
                 for d in args.dims:
                     cfg = LaplacianConfig.of(objective, d=d, **overrides)
-                    result = run_one(cfg, buffer, seen.obs, laplacian, seed, args.eval_every)
+                    result = run_one(
+                        cfg, buffer, seen.obs, laplacian, seed, args.eval_every, args.torso
+                    )
+                    result["torso"] = args.torso
+                    result["centre"] = networks.CENTRE
+                    result["cell_scale"] = networks.CELL_SCALE
+                    result["pixel_scale"] = networks.PIXEL_SCALE
                     result["seed"] = seed
                     result["obs"] = obs
                     results.append(result)

@@ -4,7 +4,7 @@ Runs the real CLI in a subprocess, so the numbers are what a user sees; peak RSS
 maximum resident set size. For discover it also prints the per-level phase times, for solve and
 baseline the env steps per second, from the run's metrics.json. The run folder is temporary
 unless ``hydra.run.dir=...`` is among the overrides. Writes
-benchmarks/results/cost_<command>_<env><size>[_<baseline>].json.
+benchmarks/results/cost_<command>_<preset or env><size>[_<baseline>].json.
 
     python benchmarks/run_cost.py discover env=fourrooms levels=3
     python benchmarks/run_cost.py baseline experiment=doorkey16_short baseline=dceo
@@ -62,7 +62,10 @@ def main() -> None:
         print(f"  {metrics['method']}: {metrics['sps']:.0f} env steps/s")
         record["sps"] = metrics["sps"]
     env = metrics["env"]
-    name = f"cost_{command}_{env['name']}{env['size']}"
+    record["ground_truth"] = metrics.get("ground_truth")
+    presets = [o.partition("=")[2] for o in overrides if o.startswith("experiment=")]
+    world = env.get("id") or f"{env['name']}{env['size']}"
+    name = f"cost_{command}_{presets[-1] if presets else world}"
     if command == "baseline":
         name += f"_{metrics['method']}"
     out = Path(f"benchmarks/results/{name}.json")

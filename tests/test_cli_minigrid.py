@@ -79,6 +79,14 @@ def test_discovery_without_ground_truth(tmp_path: Path) -> None:
     rows = (tmp_path / "run" / "level_1" / "eigenvectors.csv").read_text().splitlines()
     assert rows[0].startswith("x,y,dir,carrying,door0")
     assert len(rows) - 1 > 50  # more states than the graph was allowed: the visited ones
+    out = lash(
+        "evaluate", f"runs={tmp_path / 'run'}", "walk_steps=300", "hydra.run.dir=eval", cwd=tmp_path
+    )
+    assert out.returncode == 0, out.stderr
+    figures = {p.name for p in (tmp_path / "eval").rglob("*.png")}
+    assert {"eigenvectors_level1", "skills_level1", "random_walks"} <= {
+        f.split("seed0_")[-1].removesuffix(".png") for f in figures
+    }, figures
 
 
 @pytest.mark.parametrize(

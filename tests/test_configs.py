@@ -63,7 +63,10 @@ def test_every_command_and_preset_validates(command, preset):
         cfg = composed(command, [*extra, *([f"baseline={choice}"] if choice else [])])
         run = parse(command, cfg)
         if preset:
-            assert run.env.name == cfg.env.name == "doorkey"
+            assert run.env.name == cfg.env.name
+            assert run.env.name in ("doorkey", "minigrid")
+            if run.env.name == "minigrid":
+                assert run.env.id.startswith("MiniGrid-") and run.env.obs == "grid"
         if choice:
             assert run.method == choice
 
@@ -116,11 +119,8 @@ def test_readme_presets_are_the_shipped_ones():
     assert sorted(literal(r[0]) for r in rows) == options("experiment")
     for row in rows:
         cfg = composed("solve", [f"experiment={literal(row[0])}"])
-        for cell, key in zip(
-            row[1:7],
-            ("env.name", "env.size", "env.layout_seed", "env.max_steps", "env.task", "budget"),
-            strict=True,
-        ):
+        keys = ("env.name", "env.id", "env.size", "env.layout_seed", "env.max_steps", "env.task")
+        for cell, key in zip(row[1:9], (*keys, "env.obs", "budget"), strict=True):
             assert literal(cell) == OmegaConf.select(cfg, key), (row[0], key)
 
 

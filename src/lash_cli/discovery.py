@@ -89,6 +89,12 @@ class Discovery:
         # ground truth where the world is small enough to enumerate
         self.graph = enumerate_states(cfg.env, cfg.quality.max_states)
         self.laplacian_matrix = None if self.graph is None else self.graph.sparse_laplacian()
+        if self.graph is None:
+            run.console.print(
+                f"{cfg.env.id or cfg.env.name} has more than quality.max_states="
+                f"{cfg.quality.max_states} reachable states: running without exact ground truth",
+                soft_wrap=True,
+            )
         self.model = OutcomeModel(env.obs_spec)  # every decision of every phase lands here
         self.explorer = make_explorer(cfg.explorer, self.model)
         self.dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_spec)

@@ -34,7 +34,7 @@ from lash_cli.envs import (
     make_env,
     visited_states,
 )
-from lash_cli.report.figures import grid_figure, save_figure, visits_array
+from lash_cli.report.figures import WorldMap, grid_figure, save_figure, visits_array
 from lash_cli.runs import Run, RunLoop, atomic_write_text, flatten_config
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
@@ -376,19 +376,19 @@ def write_figures(
     graph = enumerate_states(cfg.env, cfg.quality.max_states)
     if graph is None:
         graph = visited_states(walker.env, walker.visits + eval_walker.visits)
-    walls = walker.env.walls()
+    world = WorldMap.of(walker.env)
     figures = {}
     values = agent.values(graph.obs)
     if values is not None:
         figures["value_function"] = grid_figure(
-            graph, values, walls, title=f"{method}: max_a Q(s, a)", reduce="max", label="value"
+            graph, values, world, title=f"{method}: max_a Q(s, a)", reduce="max", label="value"
         )
     train_visits = visits_array(graph, walker.visits)
     eval_visits = visits_array(graph, eval_walker.visits)
     figures["visitation"] = grid_figure(
         graph,
         train_visits,
-        walls,
+        world,
         title=f"{method}: visits while learning",
         reduce="sum",
         log_scale=True,
@@ -397,7 +397,7 @@ def write_figures(
     figures["visitation_eval"] = grid_figure(
         graph,
         eval_visits,
-        walls,
+        world,
         title=f"{method}: visits of the final policy",
         reduce="sum",
         log_scale=True,

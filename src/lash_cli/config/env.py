@@ -194,7 +194,11 @@ def resolve_id(env_id: str, key: str = "env.id") -> None:
     ids = minigrid_ids()
     if env_id not in ids:
         close = difflib.get_close_matches(env_id, ids, n=3, cutoff=0.5)
-        hint = f"did you mean {', '.join(close)}?" if close else "see `lash envs` for the list"
+        hint = (
+            f"did you mean {', '.join(close)}?"
+            if close
+            else f"lash runs the {len(ids)} MiniGrid-* ids of minigrid (docs/observations.md)"
+        )
         other = (
             " (BabyAI levels keep mission progress outside the grid)"
             if env_id in gym.registry

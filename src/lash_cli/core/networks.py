@@ -19,10 +19,15 @@ from lash_cli.core.spaces import ObsSpec
 
 TORSOS = ("mlp", "cnn")
 
-CELL_SCALE = 10.0
-"""Cells codes enter the cnn torso as numbers divided by this (MiniGrid's object codes run to
-10), as MiniGrid's reference agents feed them; a per-code embedding learned no better here and
-cost four times as much per step (docs/observations.md)."""
+CENTRE = True
+"""Whether cells and pixels are centred (:class:`Centre`); benchmarks switch it off to
+measure what it does."""
+CELL_SCALE = 1.0
+"""Cells codes enter the cnn torso divided by this."""
+PIXEL_SCALE = 1.0
+"""Pixels enter the cnn torso divided by this: as they are, since after centring only the
+agent's tile and the objects it moved differ, and a smaller signal left the encoder's output
+constant (docs/observations.md)."""
 PIXEL_STEM = (16, 4)
 """(channels, kernel and stride) of the pixel torso's first convolution: one output per 4x4
 patch, a MiniGrid cell at the default tile size, so pixels then go through the cells stack."""
@@ -40,18 +45,43 @@ def torso_for(spec: ObsSpec, torso: str = "auto") -> str:
     return torso
 
 
+class Centre(nn.Module):
+    """Subtracts the mean of the first batch (of two or more) the network sees in training
+    mode: a data-dependent initialisation, kept in the weights file with the rest. A grid or a
+    frame is almost the same static background in every state; the few cells where states
+    differ carry the signal, and the networks learn from them only once the background is taken
+    away (docs/observations.md measures it)."""
+
+    def __init__(self, shape: Sequence[int]) -> None:
+        super().__init__()
+        self.mean: torch.Tensor
+        self.ready: torch.Tensor
+        self.register_buffer("mean", torch.zeros(tuple(shape)))
+        self.register_buffer("ready", torch.zeros((), dtype=torch.bool))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        x = x.float()
+        if self.training and x.shape[0] > 1 and not bool(self.ready):
+            self.mean.copy_(x.detach().mean(0))
+            self.ready.fill_(True)
+        return x - self.mean
+
+
 class Cells(nn.Module):
-    """(B, W, H, C) MiniGrid codes -> (B, C, W, H) floats."""
+    """(B, W, H, C) centred MiniGrid codes -> (B, C, W, H), the codes as numbers (as MiniGrid's
+    reference agents feed them, not as per-code embeddings, which cost several times as much
+    per step on the CPU) and not scaled down: after centring, the one cell where the agent
+    stands is all that differs, and a smaller signal left the encoder's output constant."""
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return x.float().div(CELL_SCALE).permute(0, 3, 1, 2)
 
 
 class Pixels(nn.Module):
-    """(B, H, W, 3) uint8 -> (B, 3, H, W) floats in [0, 1]."""
+    """(B, H, W, 3) centred pixels -> (B, 3, H, W)."""
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return x.float().div(255.0).permute(0, 3, 1, 2)
+        return x.float().div(PIXEL_SCALE).permute(0, 3, 1, 2)
 
 
 class Flat(nn.Module):
@@ -66,10 +96,11 @@ def _conv_out(size: int, stride: int) -> int:
 
 
 def build(spec: ObsSpec, hidden: Sequence[int], out_dim: int, torso: str = "auto") -> nn.Sequential:
-    """Torso layers for ``spec`` followed by a linear layer to ``out_dim`` outputs. The cnn
-    torso: the cells embedding (or pixel scaling), ``CONV``, then the MLP widths."""
+    """Torso layers for ``spec`` followed by a linear layer to ``out_dim`` outputs. Cells and
+    pixels are first centred (:class:`Centre`); the cnn torso then scales them (pixels through
+    ``PIXEL_STEM``), ``CONV``, then the MLP widths."""
     kind = torso_for(spec, torso)
-    layers: list[nn.Module] = []
+    layers: list[nn.Module] = [Centre(spec.shape)] if spec.kind != "vector" and CENTRE else []
     if kind == "mlp":
         if spec.kind != "vector":
             layers.append(Flat())

@@ -303,7 +303,7 @@ class MiniGridWorld(gym.Env[np.ndarray, np.int64]):
         _, reward, terminated, _, _ = mg.step(native)
         x, y = mg.agent_pos
         mg.agent_pos = (int(x), int(y))
-        if direction is None and native != Actions.forward:
+        if native in (Actions.pickup, Actions.drop, Actions.toggle):
             self._refresh(front)
         r = float(reward)
         return r, bool(terminated), bool(terminated) and r <= 0

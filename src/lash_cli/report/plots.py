@@ -6,27 +6,33 @@ from __future__ import annotations
 
 import csv
 import warnings
+from collections import Counter
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from lash_cli.config import defaults
 from lash_cli.config.env import EnvConfig
 from lash_cli.envs import StateGraph, build_world, enumerate_states, make_env, visited_states
-from lash_cli.report.figures import _panels, cell_grid, plt, visits_array
+from lash_cli.report.figures import WorldMap, _panels, cell_grid, plt, visits_array
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.explore import RandomExplorer, explore
 
 ARROWS = {"right": (1, 0), "down": (0, 1), "left": (-1, 0), "up": (0, -1)}
-LETTERS = {"pickup": "P", "toggle": "U"}
+LETTERS = {"pickup": "P", "drop": "D", "toggle": "U", "done": "X"}
 
 
 def env_config(spec: Mapping[str, Any]) -> EnvConfig:
     return EnvConfig.from_spec(spec)
+
+
+def world_map(cfg: EnvConfig) -> WorldMap:
+    return WorldMap.of(build_world(cfg.replace(random_start=False), reward_free=True))
 
 
 def figure_states(
@@ -61,7 +67,7 @@ def _heat_axes(n_rows: int, n_cols: int, size: float = 2.6) -> tuple[Figure, np.
 
 def heat_rows(
     graph: StateGraph,
-    walls: np.ndarray,
+    world: WorldMap,
     rows: Sequence[tuple[str, np.ndarray]],
     *,
     reduce: str,
@@ -78,7 +84,7 @@ def heat_rows(
     colormap = matplotlib.colormaps[cmap].copy()
     colormap.set_bad((1, 1, 1, 0))  # transparent: the walls drawn below stay visible
     for i, (name, values) in enumerate(rows):
-        grids = [cell_grid(graph, values, mask, walls.shape, reduce) for _, mask in panels]
+        grids = [cell_grid(graph, values, mask, world.shape, reduce) for _, mask in panels]
         finite = np.concatenate([g[np.isfinite(g)] for g in grids])
         kwargs: dict[str, Any] = {}
         if finite.size:
@@ -90,11 +96,12 @@ def heat_rows(
                 kwargs.update(vmin=finite.min(), vmax=finite.max())
         for j, ((panel, _), grid) in enumerate(zip(panels, grids, strict=True)):
             ax = axes[i, j]
-            ax.imshow(np.where(walls, 1.0, np.nan), cmap="Greys", vmin=0, vmax=1.4)
+            world.draw_under(ax)
             ax.imshow(np.ma.masked_invalid(grid), cmap=colormap, **kwargs)
-            ax.set_title(f"{name} {panel}".strip(), fontsize=9)
+            world.draw_over(ax)
+            ax.set_title(f"{name}\n{panel}".strip(), fontsize=9)
     fig.suptitle(title)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
     return fig
 
 
@@ -122,10 +129,9 @@ def eigenvector_figure(run: Path, spec: Mapping[str, Any], level: int) -> Figure
     graph = figure_states(cfg, [path])
     columns = read_state_csv(path, graph)
     rows = [(name, v) for name, v in columns.items() if name != "f1"]
-    walls = make_env(cfg, reward_free=True).walls()
     return heat_rows(
         graph,
-        walls,
+        world_map(cfg),
         rows,
         reduce="max",
         title=f"level {level}: learned eigenvectors f2..fd",
@@ -135,30 +141,28 @@ def eigenvector_figure(run: Path, spec: Mapping[str, Any], level: int) -> Figure
 
 def random_walk_visits(
     dag: SkillDAG, spec: Mapping[str, Any], levels: int, steps: int, seed: int
-) -> tuple[StateGraph, np.ndarray, np.ndarray]:
+) -> Counter[tuple[int, ...]]:
     """Visits of a uniform random walk over primitives ∪ skills of levels 1..levels."""
-
-    cfg = env_config(spec)
-    env = make_env(cfg, reward_free=True, seed=seed)
+    env = make_env(env_config(spec), reward_free=True, seed=seed)
     walker = Walker(env, dag.up_to(levels), max_node_steps=1000)
     explore(walker, RandomExplorer(), steps, np.random.default_rng(seed))
-    graph = figure_states(cfg, visits=walker.visits)
-    return graph, visits_array(graph, walker.visits), env.walls()
+    return walker.visits
 
 
 def walk_figure(dag: SkillDAG, spec: Mapping[str, Any], steps: int, seed: int) -> Figure:
-    """Random walks with primitives only, after level 1 and after the last level."""
+    """Random walks with primitives only, after level 1 and after the last level, drawn over
+    one set of states (all of them, or every state some walk visited)."""
+    cfg = env_config(spec)
     levels = sorted({0, 1, dag.n_levels})
+    walks = [random_walk_visits(dag, spec, lv, steps, seed) for lv in levels]
+    graph = figure_states(cfg, visits=sum(walks, Counter()))
     rows = []
-    graph = walls = None
-    for lv in levels:
-        graph, visits, walls = random_walk_visits(dag, spec, lv, steps, seed)
+    for lv, visits in zip(levels, walks, strict=True):
         name = "primitives" if lv == 0 else f"after level {lv}"
-        rows.append((f"{name}: {int((visits > 0).sum())} states", visits))
-    assert graph is not None and walls is not None
+        rows.append((f"{name}: {len(visits)} states", visits_array(graph, visits)))
     return heat_rows(
         graph,
-        walls,
+        world_map(cfg),
         rows,
         reduce="sum",
         log_scale=True,
@@ -166,32 +170,33 @@ def walk_figure(dag: SkillDAG, spec: Mapping[str, Any], steps: int, seed: int) -
     )
 
 
-def _skill_label(dag: SkillDAG, node: int) -> str:
-    """A lower-level skill as ``<level><sign><eigenvector>``, e.g. ``1+2``."""
-    s = dag.skill(node)
-    return f"{s.level}{'+' if s.sign > 0 else '-'}{s.eigenvector}"
-
-
 def skill_policy_figure(
     dag: SkillDAG, spec: Mapping[str, Any], level: int, csvs: Sequence[Path] = ()
 ) -> Figure:
-    """Each skill of ``level`` as its greedy choice per cell: arrows for moves, P pickup,
-    U unlock (toggle), L<l><sign> for a lower-level skill; DoorKey panels split by has_key, door
-    closed, the most frequent choice over the four facings."""
+    """Each skill of ``level`` as its greedy choice per cell (the most frequent over the states
+    at the cell): arrows for directional moves, letters for interactions (P pickup, D drop,
+    U toggle, X done; l, r, f: native turns and forward), a coloured dot per lower-level skill
+    named in the legend. DoorKey panels split by has_key and show the door closed; other
+    worlds split by what the agent carries."""
     cfg = env_config(spec)
     graph = figure_states(cfg, csvs)
-    walls = make_env(cfg, reward_free=True).walls()
+    world = world_map(cfg)
     table = graph.table()
     skills = [s for s in dag.skills if s.level == level]
     panels = _panels(graph)
     door = graph.fields.index("door_open") if "door_open" in graph.fields else None
+    arrows = ARROWS if cfg.actions == "directional" else {}
+    lower = [s.node for s in dag.skills if s.level < level]
+    palette = plt.get_cmap("tab10")
+    colour = {node: palette(i % 10) for i, node in enumerate(lower)}
+    used: set[int] = set()
     fig, axes = _heat_axes(len(skills), len(panels), size=3.0)
     for i, s in enumerate(skills):
         q = np.stack([dag.skill_q(s.node, o) for o in graph.obs])
         choice = q.argmax(1)
         for j, (panel, mask) in enumerate(panels):
             ax = axes[i, j]
-            ax.imshow(np.where(walls, 1.0, np.nan), cmap="Greys", vmin=0, vmax=1.4)
+            world.draw_under(ax)
             sel = mask & (table[:, door] == 0) if door is not None else mask
             cells: dict[tuple[int, int], list[int]] = {}
             for k in np.flatnonzero(sel):
@@ -199,8 +204,8 @@ def skill_policy_figure(
             for (x, y), picks in cells.items():
                 node = max(set(picks), key=picks.count)
                 name = dag.node_name(node)
-                if name in ARROWS:
-                    dx, dy = ARROWS[name]
+                if name in arrows:
+                    dx, dy = arrows[name]
                     ax.arrow(
                         x - 0.3 * dx,
                         y - 0.3 * dy,
@@ -211,12 +216,22 @@ def skill_policy_figure(
                         color="tab:blue",
                         lw=0.8,
                     )
+                elif dag.is_primitive(node):
+                    letter = LETTERS.get(name, name[:1])
+                    ax.text(x, y, letter, ha="center", va="center", fontsize=7, color="black")
                 else:
-                    label = LETTERS.get(name) or _skill_label(dag, node)
-                    ax.text(x, y, label, ha="center", va="center", fontsize=6, color="tab:red")
-            ax.set_title(f"{dag.node_name(s.node)} {panel}".strip(), fontsize=9)
+                    used.add(node)
+                    ax.plot(x, y, marker="o", ms=5, color=colour[node], mec="white", mew=0.4)
+            world.draw_over(ax)
+            ax.set_title(f"{dag.node_name(s.node)}\n{panel}".strip(), fontsize=9)
+    if used:
+        handles = [
+            Line2D([], [], ls="", marker="o", color=colour[n], label=dag.node_name(n))
+            for n in sorted(used)
+        ]
+        fig.legend(handles=handles, loc="lower center", ncol=min(6, len(handles)), fontsize=8)
     fig.suptitle(f"level {level} skills: greedy choice per cell")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.04 if used else 0, 1, 1))
     return fig
 
 
@@ -300,10 +315,9 @@ def policy_visitation_figure(runs: Sequence[Any], env: str, method: str) -> Figu
         cols = read_state_csv(p, graph)
         total += cols["eval_visits"]
         learning += cols["train_visits"]
-    walls = make_env(cfg, reward_free=True).walls()
     return heat_rows(
         graph,
-        walls,
+        world_map(cfg),
         [("while learning", learning), ("final policy", total)],
         reduce="sum",
         log_scale=True,

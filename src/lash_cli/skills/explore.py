@@ -129,7 +129,8 @@ def explore(
 
 def coverage(walker: Walker, since_episode: int = 0) -> dict[str, int]:
     """States covered and visits since ``walker.visits`` was last cleared; for DoorKey also the
-    number of episodes (since ``since_episode``) in which the key was held / the door open."""
+    number of episodes (since ``since_episode``) in which the key was held / the door open, for
+    any MiniGrid world those in which the agent carried something."""
     maxima = walker.episode_maxima[since_episode:]
     out = {
         "states_covered": len(walker.visits),
@@ -137,7 +138,7 @@ def coverage(walker: Walker, since_episode: int = 0) -> dict[str, int]:
         "episodes": len(maxima),
     }
     fields = walker.dag.state_fields
-    for name in ("has_key", "door_open"):
+    for name in ("has_key", "door_open", "carrying"):
         if name in fields:
             i = fields.index(name)
             out[f"episodes_{name}"] = sum(1 for m in maxima if m[i])
