@@ -3,7 +3,7 @@
 # episodes, open the door, pickup and toggle only (as env=doorkey), seen as the full symbolic
 # grid. Compare with doorkey16_short to see what the observation costs. (The generic state
 # tells a closed door from a locked one, which env=doorkey merges: the same dynamics.)
-# RANDOM_WALK
+# A uniform random walk succeeds in 10/10 seeds within the 100,000-step budget (median first success 24,667 steps); benchmarks/random_walk.py.
 # Use the same preset for discover, solve and baseline: lash <command> experiment=doorkey16_grid
 defaults:
   - override /env: minigrid

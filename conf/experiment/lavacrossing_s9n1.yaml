@@ -1,7 +1,7 @@
 # @package _global_
 # MiniGrid LavaCrossingS9N1 layout 0, full symbolic grid: cross the river of lava through its
 # one gap and reach the goal; stepping into lava ends the episode, discovery's too.
-# RANDOM_WALK
+# A uniform random walk succeeds in 10/10 seeds within the 100,000-step budget (median first success 446 steps); benchmarks/random_walk.py.
 # Use the same preset for discover, solve and baseline: lash <command> experiment=lavacrossing_s9n1
 defaults:
   - override /env: minigrid

@@ -11,16 +11,15 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from gymnasium.utils import seeding
 from minigrid.core.world_object import Door, Goal, Key, WorldObj
 from minigrid.envs import DoorKeyEnv, FourRoomsEnv
 from minigrid.minigrid_env import MiniGridEnv
 
 from lash_cli.config.env import EnvConfig
 from lash_cli.core.spaces import ObsSpec
+from lash_cli.envs.base import FrozenWorld
 from lash_cli.envs.observe import Layout, Scene, make_observer
 
 DIRECTION_NAMES = ("right", "down", "left", "up")
@@ -52,15 +51,13 @@ def _find(env: MiniGridEnv, kind: type[WorldObj]) -> tuple[WorldObj, tuple[int, 
     raise RuntimeError(f"MiniGrid built a layout without a {kind.__name__}")
 
 
-class LashEnv(gym.Env[np.ndarray, np.int64]):
+class LashEnv(FrozenWorld):
     """One fixed MiniGrid MDP. `seed` drives only random starts and the action space; the layout
     comes from `cfg.layout_seed` and every reset restores it exactly.
 
     reward_free=True (discovery): reward 0, never terminated, truncated at cfg.episode_length.
     reward_free=False (tasks): reward 1 and terminated on the step where cfg.task first holds.
     """
-
-    metadata: dict[str, Any] = {"render_modes": []}
 
     def __init__(
         self,
@@ -70,8 +67,7 @@ class LashEnv(gym.Env[np.ndarray, np.int64]):
         seed: int | None = None,
         start_states: list[tuple[int, ...]] | None = None,
     ) -> None:
-        if cfg.random_start and start_states is None:
-            raise ValueError("env.random_start needs the reachable states: build it by make_env")
+        self._need_starts(cfg, start_states)
         self.cfg = cfg
         self.reward_free = reward_free
         self._doorkey = cfg.name == "doorkey"
@@ -107,14 +103,7 @@ class LashEnv(gym.Env[np.ndarray, np.int64]):
         """The layout's fixed start (MiniGrid's start cell and, for DoorKey, its start dir)."""
         self._start_dir = self._mg.agent_dir
         self.goal: tuple[int, int] = _find(self._mg, Goal)[1]
-        # random starts: the reachable states, in task mode without those where the task
-        # already holds, so an episode never starts solved
-        self._start_pool: list[tuple[int, ...]] | None = None
-        if start_states is not None:
-            self._start_pool = [s for s in start_states if reward_free or not self._holds(s)]
-        if seed is not None:
-            self._np_random, self._np_random_seed = seeding.np_random(seed)
-            self.action_space.seed(seed)
+        self._seed_starts(start_states, seed)
 
     # -- layout ---------------------------------------------------------------------------------
 
@@ -278,28 +267,9 @@ class LashEnv(gym.Env[np.ndarray, np.int64]):
             return self._door.is_open
         return self._mg.agent_pos == self.goal
 
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Back to the layout's start, or a uniform random reachable state (cfg.random_start),
-        or options["state"] when given."""
-        super().reset(seed=seed)
-        if seed is not None:
-            self.action_space.seed(seed)
+    def _restore_start(self) -> None:
         self.set_state(self.start_state)
         self._mg.agent_dir = self._start_dir
-        if self.cfg.random_start:
-            pool = self._random_start_pool()
-            self.set_state(pool[int(self.np_random.integers(len(pool)))])
-        if options and options.get("state") is not None:
-            self.set_state(tuple(options["state"]))
-        self._steps = 0
-        state = self.state
-        return self.obs_of(state), {"state": state, "success": self._success()}
-
-    def _random_start_pool(self) -> list[tuple[int, ...]]:
-        assert self._start_pool is not None
-        return self._start_pool
 
     def _holds(self, state: tuple[int, ...]) -> bool:
         if self.cfg.task == "open_door":
@@ -309,12 +279,9 @@ class LashEnv(gym.Env[np.ndarray, np.int64]):
     def step(
         self, action: int | np.integer[Any]
     ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        if self._steps is None:
-            raise RuntimeError("LashEnv.step() called before reset()")
-        action = int(action)
-        if not 0 <= action < len(self.action_names):
-            raise ValueError(f"action {action} is not in 0..{len(self.action_names) - 1}")
+        action = self._checked(action)
         self._apply(action)
+        assert self._steps is not None
         self._steps += 1
         state = self.state
         success = self._success()

@@ -19,13 +19,13 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from gymnasium.utils import seeding
 from minigrid.core.actions import Actions
 from minigrid.core.world_object import Box, Door, WorldObj
 from minigrid.minigrid_env import MiniGridEnv
 
 from lash_cli.config.env import EnvConfig
 from lash_cli.core.spaces import ObsSpec
+from lash_cli.envs.base import FrozenWorld
 from lash_cli.envs.minigrid_env import LashEnv
 from lash_cli.envs.observe import Code, Layout, Scene, make_observer
 
@@ -61,7 +61,7 @@ def _objects(mg: MiniGridEnv) -> tuple[list[Door], list[tuple[int, int]], list[W
     return doors, cells, movables
 
 
-class MiniGridWorld(gym.Env[np.ndarray, np.int64]):
+class MiniGridWorld(FrozenWorld):
     """One fixed MiniGrid MDP. `seed` drives only random starts and the action space.
 
     reward_free=True (discovery): reward 0; a termination that comes with a positive reward
@@ -71,8 +71,6 @@ class MiniGridWorld(gym.Env[np.ndarray, np.int64]):
     reward 1 and ends the episode when it first holds, or when MiniGrid ends it without reward.
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}
-
     def __init__(
         self,
         cfg: EnvConfig,
@@ -81,8 +79,7 @@ class MiniGridWorld(gym.Env[np.ndarray, np.int64]):
         seed: int | None = None,
         start_states: list[tuple[int, ...]] | None = None,
     ) -> None:
-        if cfg.random_start and start_states is None:
-            raise ValueError("env.random_start needs the reachable states: build it by make_env")
+        self._need_starts(cfg, start_states)
         assert cfg.id is not None
         self.cfg, self.reward_free = cfg, reward_free
         mg = gym.make(cfg.id, disable_env_checker=True).unwrapped
@@ -130,13 +127,8 @@ class MiniGridWorld(gym.Env[np.ndarray, np.int64]):
             self.obs_spec.shape,
             dtype=np.dtype(self.obs_spec.dtype),
         )
-        self._steps: int | None = None
-        self._start_pool: list[tuple[int, ...]] | None = None
-        if start_states is not None:
-            self._start_pool = [s for s in start_states if reward_free or not self._holds(s)]
-        if seed is not None:
-            self._np_random, self._np_random_seed = seeding.np_random(seed)
-            self.action_space.seed(seed)
+        self._steps = None
+        self._seed_starts(start_states, seed)
 
     # -- what the layout offers -------------------------------------------------------------
 
@@ -330,31 +322,15 @@ class MiniGridWorld(gym.Env[np.ndarray, np.int64]):
             return state[3] > 0 and self._matches(self._codes[state[3] - 1])
         return False
 
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        super().reset(seed=seed)
-        if seed is not None:
-            self.action_space.seed(seed)
+    def _restore_start(self) -> None:
         self.set_state(self.start_state)
-        if self.cfg.random_start:
-            assert self._start_pool is not None
-            self.set_state(self._start_pool[int(self.np_random.integers(len(self._start_pool)))])
-        if options and options.get("state") is not None:
-            self.set_state(tuple(options["state"]))
         self._mg.step_count = 0
-        self._steps = 0
-        state = self.state
-        return self.obs_of(state), {"state": state, "success": self._holds(state)}
 
     def step(
         self, action: int | np.integer[Any]
     ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        if self._steps is None:
-            raise RuntimeError("MiniGridWorld.step() called before reset()")
-        action = int(action)
-        if not 0 <= action < len(self._actions):
-            raise ValueError(f"action {action} is not in 0..{len(self._actions) - 1}")
+        action = self._checked(action)
+        assert self._steps is not None
         self._mg.step_count = self._steps
         reward, terminated, failed = self._apply(action)
         self._steps += 1
