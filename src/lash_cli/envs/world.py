@@ -20,10 +20,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from minigrid.core.actions import Actions
+from minigrid.core.constants import COLOR_TO_IDX, OBJECT_TO_IDX
 from minigrid.core.world_object import Box, Door, WorldObj
 from minigrid.minigrid_env import MiniGridEnv
 
 from lash_cli.config.env import EnvConfig
+from lash_cli.core.errors import ConfigError
 from lash_cli.core.spaces import ObsSpec
 from lash_cli.envs.base import FrozenWorld
 from lash_cli.envs.minigrid_env import LashEnv
@@ -121,12 +123,9 @@ class MiniGridWorld(FrozenWorld):
             self._observe = make_observer(cfg.obs, self.layout, cfg.tile_size)
             self.obs_spec = self._observe.spec
         self.obs_dim = self.obs_spec.dim
-        self.observation_space = spaces.Box(
-            0,
-            255 if self.obs_spec.dtype == "uint8" else 1,
-            self.obs_spec.shape,
-            dtype=np.dtype(self.obs_spec.dtype),
-        )
+        low, high = (0, 255) if self.obs_spec.dtype == "uint8" else (-0.5, 1.0)
+        dtype = np.dtype(self.obs_spec.dtype)
+        self.observation_space = spaces.Box(low, high, self.obs_spec.shape, dtype=dtype)
         self._steps = None
         self._seed_starts(start_states, seed)
 
@@ -165,8 +164,6 @@ class MiniGridWorld(FrozenWorld):
         return fields
 
     def _check_task(self) -> None:
-        from lash_cli.core.errors import ConfigError
-
         task = self.cfg.task
         missing = None
         if task == "open_door" and not self._doors:
@@ -182,8 +179,7 @@ class MiniGridWorld(FrozenWorld):
             )
 
     def _matches(self, code: Code) -> bool:
-        from minigrid.core.constants import COLOR_TO_IDX, OBJECT_TO_IDX
-
+        """Whether an object's code is what env.task=pickup:<object> names."""
         what = self.cfg.task.split(":", 1)[1]
         kind = what.split("_")[-1]
         if code[0] != OBJECT_TO_IDX[kind]:
