@@ -52,7 +52,9 @@ def env_label(m: dict[str, Any]) -> str:
     e = m.get("env", {})
     size = f"-{e.get('size')}" if e.get("name") == "doorkey" else ""
     layout = f" layout {e.get('layout_seed')}" if e.get("layout_seed") else ""
-    return f"{e.get('name')}{size}{layout} {e.get('task')} T={e.get('max_steps')}"
+    seen = f" ({e['obs']})" if e.get("obs", "compact") != "compact" else ""
+    name = e.get("id") or e.get("name")
+    return f"{name}{size}{layout}{seen} {e.get('task')} T={e.get('max_steps')}"
 
 
 def lookup(record: RunRecord, key: str) -> Any:
