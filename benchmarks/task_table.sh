@@ -5,6 +5,8 @@
 # "complete" is skipped, so the script can be stopped and started again.
 # Usage: benchmarks/task_table.sh            then: python benchmarks/task_table.py
 # Subsets: ENVS="doorkey16_short" METHODS="lash lash_l1 lash_random_walk" SEEDS="0 1 2"
+# A baseline name with _total (dqn_total, ...) runs it at LaSH's total env steps: the budget plus
+# the discovery steps of the same seed's DAG (equal_total=).
 # DISCOVER="skills.learner=dqn" adds overrides to every discover run; TASKS="doorkey16_goal"
 # keeps only those task presets (DAGs are still made for their env).
 set -euo pipefail
@@ -37,6 +39,7 @@ jobs() {
         wanted lash_random_walk && echo "$ROOT/$exp/lash_random_walk/seed$s solve experiment=$exp seed=$s $dag solve.mode=random_walk"
         for b in random dqn rnd dceo; do
           wanted $b && echo "$ROOT/$exp/$b/seed$s baseline experiment=$exp seed=$s baseline=$b"
+          wanted ${b}_total && echo "$ROOT/$exp/${b}_total/seed$s baseline experiment=$exp seed=$s baseline=$b equal_total=$ROOT/dags/$env/seed$s/dag"
         done
       done
     done

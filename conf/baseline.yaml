@@ -12,6 +12,8 @@ defaults:
 command: baseline
 seed: 0                    # agent seed: network init, ε-greedy, replay sampling
 budget: 100000             # primitive env steps of the task phase
+equal_total: null          # a DAG (as solve's dag=): budget += its discovery env steps, so the
+                           # baseline gets as many env steps as LaSH spent discovering and solving
 torch_threads: 1
 progress: true
 resume: false              # true: continue this run folder (hydra.run.dir=<folder>) from its last checkpoint
@@ -27,4 +29,5 @@ hydra:
       Examples:
         lash baseline baseline=dqn env=doorkey
         lash baseline baseline=dceo experiment=doorkey16_short
+        lash baseline baseline=dqn experiment=doorkey16_short equal_total=outputs/discover/<run>/dag
         lash baseline -m baseline=dqn,rnd,dceo,random seed=0,1,2 hydra/launcher=joblib

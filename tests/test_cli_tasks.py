@@ -157,6 +157,28 @@ def test_bad_task_input_is_one_line_and_overwrites_nothing(run_lash, tmp_path, d
     assert digest(dag.parent) == before
 
 
+def test_equal_total_gives_a_baseline_the_dags_discovery_steps(run_lash, tmp_path, dag):
+    discovery = json.loads((dag / "manifest.json").read_text())["env_steps"]
+    for name, extra in (("plain", []), ("total", [f"equal_total={dag.parent}"])):
+        out = run_lash("baseline", "baseline=random", *TINY_TASK, *extra, f"hydra.run.dir={name}")
+        assert out.returncode == 0, out.stderr
+    m = json.loads((tmp_path / "total" / "metrics.json").read_text())
+    assert m["budget"] == 400 + discovery and m["env_steps"] >= 400 + discovery
+    assert m["equal_total"] == {"dag": str(dag), "discovery_env_steps": discovery}
+    assert m["pretrain_env_steps"] == 0
+    runs = f"runs=[{tmp_path / 'plain'},{tmp_path / 'total'}]"
+    out = run_lash("evaluate", runs, "figures=false", "resamples=200", "hydra.run.dir=ev")
+    assert out.returncode == 0, out.stderr
+    rows = json.loads((tmp_path / "ev" / "results.json").read_text())["rows"]
+    budgets = {r["method"]: r["budget"] for r in rows}
+    assert budgets == {
+        "Primitives (random walk)": 400,
+        "Primitives (random walk) at equal total steps": 400 + discovery,
+    }
+    out = run_lash("baseline", "baseline=random", *TINY_TASK, f"equal_total={dag}", "env.size=7")
+    assert out.returncode == 2 and "env size is 6 in the DAG, 7 here" in out.stderr
+
+
 def test_options_with_an_empty_dag_is_refused(run_lash, tmp_path):
     from lash_cli.config.env import EnvConfig
     from lash_cli.envs import make_env

@@ -60,14 +60,13 @@ _BEFORE_OBS = {"obs": "compact", "actions": "directional"}
 
 def locate_dag(cfg: TaskRunConfig) -> TaskRunConfig:
     """Solve's DAG: find it (:func:`resolve_dag`), refuse one from another MDP and check that
-    ``solve.levels`` and the action set fit it, all before any work starts. Baselines pass."""
+    ``solve.levels`` and the action set fit it, all before any work starts. A baseline with
+    ``equal_total`` gets that DAG's discovery env steps added to its budget."""
+    if cfg.equal_total_spec is not None:
+        return equal_total(cfg, cfg.equal_total_spec)
     if cfg.dag_spec is None:
         return cfg
-    folder = resolve_dag(cfg.dag_spec, cfg.env, cfg.runs_root)
-    manifest = read_manifest(folder)
-    check_dag_fits(
-        manifest, build_world(cfg.env.replace(random_start=False), reward_free=False), folder
-    )
+    folder, manifest = fitting_dag(cfg, cfg.dag_spec)
     n_levels = len(manifest["levels"])
     levels = cfg.dag_levels or n_levels
     if levels > n_levels:
@@ -80,7 +79,27 @@ def locate_dag(cfg: TaskRunConfig) -> TaskRunConfig:
     return cfg.replace(dag=folder, dag_levels=levels)
 
 
-def resolve_dag(value: str, env: EnvConfig, runs_root: Path) -> Path:
+def fitting_dag(cfg: TaskRunConfig, spec: str, key: str = "dag") -> tuple[Path, Mapping[str, Any]]:
+    """The DAG ``spec`` names and its manifest, refused when it was discovered on another MDP."""
+    folder = resolve_dag(spec, cfg.env, cfg.runs_root, key)
+    manifest = read_manifest(folder)
+    check_dag_fits(
+        manifest, build_world(cfg.env.replace(random_start=False), reward_free=False), folder
+    )
+    return folder, manifest
+
+
+def equal_total(cfg: TaskRunConfig, spec: str) -> TaskRunConfig:
+    """A baseline at the total env steps of LaSH on that DAG: its discovery steps plus the same
+    task budget (the DAG must come from the baseline's MDP)."""
+    folder, manifest = fitting_dag(cfg, spec, "equal_total")
+    steps = manifest.get("env_steps")
+    if not isinstance(steps, int) or isinstance(steps, bool):
+        raise ConfigError(f"equal_total={spec}: the DAG {folder} records no discovery env steps")
+    return cfg.replace(equal_total=folder, discovery_steps=steps, budget=cfg.budget + steps)
+
+
+def resolve_dag(value: str, env: EnvConfig, runs_root: Path, key: str = "dag") -> Path:
     """``latest`` (newest discover run of this env and layout under ``runs_root``), a DAG
     folder, a run folder holding ``dag/``, or a glob matching exactly one of those."""
     if value == "latest":
@@ -95,7 +114,7 @@ def resolve_dag(value: str, env: EnvConfig, runs_root: Path) -> Path:
                     found.append(folder)
         if not found:
             raise ConfigError(
-                f"dag=latest: no discover run for env {env.name} (size {env.size}, layout_seed "
+                f"{key}=latest: no discover run for env {env.name} (size {env.size}, layout_seed "
                 f"{env.layout_seed}) under {runs_root}/; run `lash discover` first "
                 "or pass dag=<folder>"
             )
@@ -108,7 +127,7 @@ def resolve_dag(value: str, env: EnvConfig, runs_root: Path) -> Path:
         )
         if len(matches) != 1:
             raise ConfigError(
-                f"dag={value} matches {len(matches)} paths; it must match exactly one"
+                f"{key}={value} matches {len(matches)} paths; it must match exactly one"
             )
         value = str(matches[0])
     folder = Path(value)
@@ -231,6 +250,9 @@ def first_metrics(
         "dag": str(cfg.dag) if cfg.dag is not None else None,
         "levels": cfg.dag_levels if cfg.dag is not None else 0,
         "pretrain_env_steps": pretrain,
+        "equal_total": None
+        if cfg.equal_total is None
+        else {"dag": str(cfg.equal_total), "discovery_env_steps": cfg.discovery_steps},
     }
 
 

@@ -28,6 +28,7 @@ def summary_table(metrics: dict[str, Any]) -> Table:
     rows = {
         "success within budget": "yes" if metrics["success"] else "no",
         "first success (task env steps)": "-" if first is None else f"{first:,}",
+        "budget (env steps)": f"{metrics['budget']:,}",
         "pretrain env steps": f"{metrics['pretrain_env_steps']:,}",
         "successful training episodes": f"{metrics['successful_episodes']} / {metrics['episodes']}",
         "final success rate": f"{metrics['final_success_rate']:.0%}",

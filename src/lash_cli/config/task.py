@@ -54,6 +54,7 @@ class SolveCommand(TaskCommand):
 @dataclass(frozen=True)
 class BaselineCommand(TaskCommand):
     baseline: BaselineConfig
+    equal_total: str | None
 
 
 @dataclass(frozen=True)
@@ -76,6 +77,10 @@ class TaskRunConfig:
     dag_levels: int | None = None
     rnd: RNDConfig | None = None
     dceo: DCEOConfig | None = None
+    equal_total_spec: str | None = None
+    equal_total: Path | None = None
+    """The DAG whose discovery env steps ``budget`` includes (baselines at equal total steps)."""
+    discovery_steps: int = 0
 
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any]) -> TaskRunConfig:
@@ -83,7 +88,13 @@ class TaskRunConfig:
         if m.get("command") == "baseline":
             b = BaselineCommand.parse(m)
             kind = b.baseline
-            return cls(method=kind.name, rnd=kind.rnd, dceo=kind.dceo, **_common(b))
+            return cls(
+                method=kind.name,
+                rnd=kind.rnd,
+                dceo=kind.dceo,
+                equal_total_spec=b.equal_total,
+                **_common(b),
+            )
         s = SolveCommand.parse(m)
         return cls(
             method="lash" if s.solve.mode == "dqn" else "lash_random_walk",

@@ -45,7 +45,8 @@ def method_label(m: dict[str, Any]) -> str:
         if m.get("actions", "augmented") != "augmented":
             label += f" ({m['actions']})"
         return label + (" random walk" if method == "lash_random_walk" else "")
-    return BASELINE_NAMES.get(method, str(method))
+    label = BASELINE_NAMES.get(method, str(method))
+    return label + (" at equal total steps" if m.get("equal_total") else "")
 
 
 def env_label(m: dict[str, Any]) -> str:
@@ -95,7 +96,12 @@ def summarize(
     for r in records:
         if r.command not in ("solve", "baseline"):
             continue
-        key = (env_label(r.metrics), method_label(r.metrics), *(lookup(r, k) for k in group_by))
+        key = (
+            env_label(r.metrics),
+            method_label(r.metrics),
+            r.metrics.get("budget"),
+            *(lookup(r, k) for k in group_by),
+        )
         groups.setdefault(key, []).append(r)
     rng = np.random.default_rng(seed)
     rows = []
@@ -109,7 +115,7 @@ def summarize(
         row: dict[str, Any] = {
             "env": key[0],
             "method": key[1],
-            **{k: v for k, v in zip(group_by, key[2:], strict=True)},
+            **{k: v for k, v in zip(group_by, key[3:], strict=True)},
             "runs": len(runs),
             "successes": int(sum(success)),
             "success_rate": float(np.mean(success)),
@@ -123,7 +129,7 @@ def summarize(
             "steps_total_mean": float(np.mean(totals)) if totals else None,
             "final_success_rate": float(np.mean([x["final_success_rate"] for x in m])),
             "final_mean_return": float(np.mean([x["final_mean_return"] for x in m])),
-            "budget": sorted({x.get("budget") for x in m}, key=str)[0],
+            "budget": key[2],
             "_method_key": METHOD_ORDER.index(m[0]["method"])
             if m[0]["method"] in METHOD_ORDER
             else 99,
@@ -188,6 +194,7 @@ def display_rows(rows: list[dict[str, Any]], group_by: Sequence[str]) -> list[li
                 _fmt(r["steps_total_mean"], "int"),
                 _fmt(r["final_success_rate"], "pct"),
                 _fmt(r["final_mean_return"]),
+                _fmt(r["budget"], "int"),
             ]
         )
     return out
@@ -202,6 +209,7 @@ HEADERS = (
     "steps incl. discovery",
     "final success",
     "final return",
+    "budget",
 )
 
 
@@ -221,8 +229,9 @@ def to_markdown(rows: list[dict[str, Any]], group_by: Sequence[str]) -> str:
         lines.append("")
     lines.append(
         "Steps are task env steps to the first success, over the successful runs; "
-        "'incl. discovery' adds the DAG's reward-free steps. Intervals: 95 % percentile "
-        "bootstrap over runs."
+        "'incl. discovery' adds the DAG's reward-free steps; a baseline 'at equal total steps' "
+        "had a budget of the DAG's discovery steps plus the task budget. Budget: env steps the "
+        "run could spend on the task. Intervals: 95 % percentile bootstrap over runs."
     )
     return "\n".join(lines) + "\n"
 
