@@ -14,24 +14,23 @@ import csv
 import json
 from pathlib import Path
 
-FIELDS = (
-    "path",
-    "command",
-    "method",
-    "levels",
-    "actions",
-    "env",
-    "size",
-    "layout_seed",
-    "max_steps",
-    "task",
-    "seed",
-    "budget",
+ENV_FIELDS = ("id", "obs", "size", "layout_seed", "max_steps", "task")
+RUN_FIELDS = ("command", "method", "levels", "actions", "seed", "budget")
+RESULT_FIELDS = (
     "success",
     "first_success_step",
     "pretrain_env_steps",
     "final_success_rate",
     "final_mean_return",
+)
+FIELDS = (
+    "path",
+    *RUN_FIELDS[:4],
+    "env",
+    *ENV_FIELDS,
+    *RUN_FIELDS[4:],
+    *RESULT_FIELDS,
+    "equal_total_steps",  # a baseline at equal total steps: the DAG's discovery steps it got
 )
 
 
@@ -39,13 +38,14 @@ def record(path: Path, root: Path) -> dict | None:
     m = json.loads(path.read_text())
     if m.get("status") != "complete" or m.get("command") not in ("solve", "baseline"):
         return None
-    env = m["env"]
+    env, total = m["env"], m.get("equal_total")
     return {
         "path": str(path.parent.relative_to(root)),
-        **{k: m.get(k) for k in ("command", "method", "levels", "actions", "seed", "budget")},
+        **{k: m.get(k) for k in RUN_FIELDS},
         "env": env["name"],
-        **{k: env[k] for k in ("size", "layout_seed", "max_steps", "task")},
-        **{k: m[k] for k in FIELDS[12:]},
+        **{k: env.get(k) for k in ENV_FIELDS},
+        **{k: m[k] for k in RESULT_FIELDS},
+        "equal_total_steps": total["discovery_env_steps"] if total else None,
     }
 
 

@@ -34,6 +34,8 @@ skills:
   replans: 5               # planned: times the plan is recomputed during skills.steps (behaviour follows it)
   fit_steps: 2000          # planned: gradient steps fitting the level's Q network to the plan
   memory: run              # planned: the model keeps what the whole run saw (outcomes of frozen nodes stay true) | level: only this level's
+  purpose: laplacian       # laplacian: the learned eigenvectors | random: an untrained encoder's outputs (same architecture, seed and scaling) | position: the Laplacian of the agent's x, y alone (env.obs=compact)
+  hierarchy: dag           # dag: a level's skills act over primitives ∪ earlier skills | flat: over primitives only (no composition)
 
 # The off-policy learner's settings for skills (conf/agent/dqn.yaml), where skills differ from
 # tasks. A skill acts for option_length decisions: a short horizon (γ=0.9) matches that and

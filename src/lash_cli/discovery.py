@@ -25,7 +25,7 @@ from lash_cli.core.networks import Encoder
 from lash_cli.core.state import RandomState, Stateful
 from lash_cli.envs import StateGraph, enumerate_states, make_env, visited_states
 from lash_cli.laplacian.exact import quality
-from lash_cli.laplacian.trainer import train_laplacian
+from lash_cli.laplacian.trainer import build_encoder, train_laplacian, untrained_encoder
 from lash_cli.runs import Run, RunLoop, atomic_write_text
 from lash_cli.skills.dag import Level, Skill, SkillDAG
 from lash_cli.skills.execute import Walker
@@ -36,6 +36,9 @@ from lash_cli.skills.planner import PlannedSkills
 from lash_cli.skills.purpose import EigenPurpose, choose_eigenvectors, one_step_scales
 from lash_cli.skills.stats import skill_stats
 from lash_cli.skills.storage import load_dag, save_dag
+
+POSITION = (0, 1)
+"""The agent's x, y in every compact observation (``skills.purpose=position``)."""
 
 
 def discover(cfg: DiscoverConfig, run: Run, config: dict[str, Any]) -> SkillDAG:
@@ -159,21 +162,30 @@ class Discovery:
 
     def fit_laplacian(self, level: int) -> tuple[Encoder, dict[str, dict[str, float]]]:
         """Alg. 3: the Laplacian representation of every state gathered so far, scored
-        against the exact eigenvectors of the enumerated graph."""
-        lcfg = self.cfg.laplacian
+        against the exact eigenvectors of the enumerated graph. The ablations of
+        ``skills.purpose`` replace it by the untrained encoder (``random``) or learn it from
+        the agent's position alone (``position``)."""
+        cfg, lcfg = self.cfg, self.cfg.laplacian
+        seed, torso = cfg.seed * 1000 + level, cfg.agent.torso
 
         def log(tag: str, value: float, step: int) -> None:
             self.run.log(tag, value, (level - 1) * lcfg.steps + step)  # one axis for all levels
 
-        with self.run.phase(f"level {level}/{self.cfg.levels} laplacian", lcfg.steps) as advance:
-            encoder, stats = train_laplacian(
-                lcfg,
-                self.trajectories,
-                seed=self.cfg.seed * 1000 + level,
-                torso=self.cfg.agent.torso,
-                log=log,
-                progress=advance,
-            )
+        if cfg.skills.purpose == "random":
+            encoder = untrained_encoder(lcfg, self.trajectories, seed, torso)
+            stats: dict[str, float] = {"steps": 0.0}
+        else:
+            keep = POSITION if cfg.skills.purpose == "position" else None
+            with self.run.phase(f"level {level}/{cfg.levels} laplacian", lcfg.steps) as advance:
+                encoder, stats = train_laplacian(
+                    lcfg,
+                    self.trajectories,
+                    seed=seed,
+                    torso=torso,
+                    encoder=build_encoder(lcfg, self.trajectories.spec, seed, torso, keep),
+                    log=log,
+                    progress=advance,
+                )
         if self.graph is None:
             return encoder, {"training": stats, "quality": {}}
         scores = quality(encoder, self.graph.obs, self.laplacian_matrix)
@@ -199,8 +211,10 @@ class Discovery:
         return Purposes(purpose, eigs, signs, scales, skipped)
 
     def learn_skills(self, level: int, purpose: EigenPurpose) -> LevelSkills:
-        """Alg. 3: the level's skills over the current DAG, by the configured learner."""
+        """Alg. 3: the level's skills over the current DAG (over the primitives alone with
+        ``skills.hierarchy=flat``), by the configured learner."""
         cfg, s = self.cfg, self.cfg.skills
+        n_actions = self.n_actions()
         seed = cfg.seed * 1000 + level
         epsilon = LinearSchedule(s.epsilon_start, s.epsilon_end, s.epsilon_fraction * s.steps)
         learner: SkillLearner
@@ -210,6 +224,7 @@ class Discovery:
                 self.model,
                 purpose,
                 cfg.skills_per_level,
+                n_actions,
                 s.network,
                 cfg.agent,
                 s.steps,
@@ -225,6 +240,7 @@ class Discovery:
                 self.walker,
                 purpose,
                 cfg.skills_per_level,
+                n_actions,
                 s.network,
                 cfg.agent,
                 epsilon,
@@ -239,6 +255,7 @@ class Discovery:
                 self.walker,
                 self.explorer,
                 cfg.skills_per_level,
+                n_actions,
                 cfg.option_length,
                 epsilon,
                 s.steps,
@@ -246,6 +263,10 @@ class Discovery:
                 self.rng,
                 advance,
             )
+
+    def n_actions(self) -> int:
+        """The nodes a new level's skills choose among: the whole DAG, or the primitives."""
+        return self.dag.n_primitives if self.cfg.skills.hierarchy == "flat" else self.dag.n_nodes
 
     def add_level(
         self,
@@ -257,7 +278,7 @@ class Discovery:
     ) -> list[Skill]:
         """Append the level's skills to the DAG, each with its stats against exact ground
         truth from sampled visited states."""
-        cfg, n_nodes = self.cfg, self.dag.n_nodes
+        cfg, n_nodes, n_actions = self.cfg, self.dag.n_nodes, self.n_actions()
         multihead = len(learned.networks) == 1
         skills = [
             Skill(
@@ -265,7 +286,7 @@ class Discovery:
                 level=level,
                 eigenvector=chosen.eigenvectors[i],
                 sign=chosen.signs[i],
-                n_actions=n_nodes,
+                n_actions=n_actions,
                 option_length=cfg.option_length,
                 network=0 if multihead else i,
                 head=i if multihead else 0,

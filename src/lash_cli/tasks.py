@@ -250,9 +250,23 @@ def first_metrics(
         "dag": str(cfg.dag) if cfg.dag is not None else None,
         "levels": cfg.dag_levels if cfg.dag is not None else 0,
         "pretrain_env_steps": pretrain,
+        "discovery": None if cfg.dag is None else discovery_of(cfg.dag),
         "equal_total": None
         if cfg.equal_total is None
         else {"dag": str(cfg.equal_total), "discovery_env_steps": cfg.discovery_steps},
+    }
+
+
+def discovery_of(dag: Path) -> dict[str, Any]:
+    """How the DAG was discovered, in the terms its ablations vary (``lash evaluate`` labels
+    rows by them)."""
+    config = read_manifest(dag).get("config") or {}
+    skills = config.get("skills") or {}
+    return {
+        "purpose": skills.get("purpose", "laplacian"),
+        "hierarchy": skills.get("hierarchy", "dag"),
+        "learner": skills.get("learner"),
+        "explorer": (config.get("explorer") or {}).get("name"),
     }
 
 

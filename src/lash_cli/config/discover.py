@@ -17,6 +17,8 @@ EXPLORER_MEMORIES = ("exploration", "run")
 SKILL_LEARNERS = ("planned", "dqn")
 SKILL_MEMORIES = ("run", "level")
 SKILL_NETWORKS = ("multihead", "separate")
+PURPOSES = ("laplacian", "random", "position")
+HIERARCHIES = ("dag", "flat")
 
 
 @dataclass(frozen=True)
@@ -46,6 +48,8 @@ class SkillsConfig(Section):
     replans: Annotated[int, at_least(1)]
     fit_steps: Annotated[int, at_least(0)]
     memory: Annotated[str, one_of(*SKILL_MEMORIES)]
+    purpose: Annotated[str, one_of(*PURPOSES)]
+    hierarchy: Annotated[str, one_of(*HIERARCHIES)]
 
     @classmethod
     def of(cls, option: str = "discover", **overrides: object) -> SkillsConfig:
@@ -79,6 +83,11 @@ class DiscoverConfig(Section):
 
     def check(self, prefix: str) -> None:
         check_torso(self.env, self.agent.torso)
+        if self.skills.purpose == "position" and self.env.obs != "compact":
+            raise ConfigError(
+                f"skills.purpose=position needs env.obs=compact (it reads the agent's x, y "
+                f"entries of the state vector), got env.obs={self.env.obs}"
+            )
         d = self.laplacian.d
         if self.skills_per_level > 2 * (d - 1):
             raise ConfigError(

@@ -186,7 +186,14 @@ class Encoder(nn.Module):
     """The Laplacian representation f: S → R^d. Column i approximates the eigenvector with the
     i-th smallest eigenvalue, so column 0 is close to constant and carries no skill."""
 
-    def __init__(self, spec: ObsSpec, d: int, hidden: Sequence[int], torso: str = "auto") -> None:
+    def __init__(
+        self,
+        spec: ObsSpec,
+        d: int,
+        hidden: Sequence[int],
+        torso: str = "auto",
+        keep: Sequence[int] | None = None,
+    ) -> None:
         super().__init__()
         if spec.dim < 1 or d < 1:
             raise ValueError(f"encoder needs obs_dim >= 1 and d >= 1, got {spec.dim}, {d}")
@@ -194,6 +201,17 @@ class Encoder(nn.Module):
         self.hidden = tuple(int(h) for h in hidden)
         self.torso = torso_for(spec, torso)
         self.net = build(spec, self.hidden, self.d, self.torso)
+        # ``keep``: the only vector entries f may read (the others are zeroed), so that the
+        # same architecture can be restricted to, e.g., the agent's position.
+        self.keep = None if keep is None else tuple(int(i) for i in keep)
+        mask = None
+        if self.keep is not None:
+            if len(spec.shape) != 1 or not all(0 <= i < spec.dim for i in self.keep):
+                raise ValueError(f"keep={self.keep} does not index a vector of shape {spec.shape}")
+            mask = torch.zeros(spec.dim)
+            mask[list(self.keep)] = 1.0
+        self.mask: torch.Tensor | None
+        self.register_buffer("mask", mask)
 
     @property
     def obs_dim(self) -> int:
@@ -201,7 +219,7 @@ class Encoder(nn.Module):
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """(B, *shape) -> (B, d)."""
-        return self.net(obs)
+        return self.net(obs if self.mask is None else obs * self.mask)
 
     @torch.no_grad()
     def embed(self, obs: np.ndarray, batch_size: int = 65536) -> np.ndarray:
@@ -220,6 +238,7 @@ class Encoder(nn.Module):
             "d": self.d,
             "hidden": list(self.hidden),
             "torso": self.torso,
+            **({} if self.keep is None else {"keep": list(self.keep)}),
         }
 
     @classmethod
@@ -229,6 +248,7 @@ class Encoder(nn.Module):
             int(arch["d"]),
             [int(h) for h in arch["hidden"]],
             str(arch.get("torso", "mlp")),
+            arch.get("keep"),
         )
 
 

@@ -6,7 +6,7 @@ process and knows what else runs in it."""
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import torch
@@ -30,11 +30,31 @@ ProgressFn = Callable[[int], None]
 CheckpointFn = Callable[[int, Encoder], None]
 
 
-def build_encoder(cfg: LaplacianConfig, spec: ObsSpec, seed: int, torso: str) -> Encoder:
+def build_encoder(
+    cfg: LaplacianConfig,
+    spec: ObsSpec,
+    seed: int,
+    torso: str,
+    keep: Sequence[int] | None = None,
+) -> Encoder:
     """A fresh encoder whose initial weights depend on ``seed`` only, without disturbing the
     caller's global torch RNG."""
     with seeded(seed):
-        return Encoder(spec, cfg.d, cfg.hidden, torso)
+        return Encoder(spec, cfg.d, cfg.hidden, torso, keep)
+
+
+def untrained_encoder(
+    cfg: LaplacianConfig, buffer: TrajectoryBuffer, seed: int, torso: str
+) -> Encoder:
+    """The encoder :func:`train_laplacian` would start from, before any gradient step: its
+    columns are random smooth functions of the observation, the control for the eigenvectors.
+    Its input centre is fitted on a batch of the size training first sees."""
+    encoder = build_encoder(cfg, buffer.spec, seed, torso)
+    rng = np.random.default_rng(seed)
+    with torch.no_grad():
+        encoder.train()
+        encoder(torch.from_numpy(buffer.sample_states(4 * cfg.batch_size, rng)))
+    return encoder.eval()
 
 
 class LaplacianLearner:

@@ -42,6 +42,11 @@ def method_label(m: dict[str, Any]) -> str:
     method = m.get("method", "?")
     if method in ("lash", "lash_random_walk"):
         label = f"LaSH {m.get('levels', '?')}-level"
+        found = m.get("discovery") or {}
+        if found.get("purpose", "laplacian") != "laplacian":
+            label += f", {found['purpose']} purposes"
+        if found.get("hierarchy", "dag") != "dag":
+            label += f", {found['hierarchy']}"
         if m.get("actions", "augmented") != "augmented":
             label += f" ({m['actions']})"
         return label + (" random walk" if method == "lash_random_walk" else "")

@@ -81,6 +81,7 @@ class DQNSkills:
         walker: Walker,
         purpose: EigenPurpose,
         n_skills: int,
+        n_actions: int,
         network: str,
         cfg: DQNConfig,
         epsilon: LinearSchedule,
@@ -90,8 +91,8 @@ class DQNSkills:
         log: LogFn | None = None,
     ) -> None:
         dag = walker.dag
-        self.walker, self.start = walker, walker.env_steps
-        self.critics = level_critics(dag.spec, dag.n_nodes, n_skills, network, cfg, seed)
+        self.walker, self.start, self.n_actions = walker, walker.env_steps, n_actions
+        self.critics = level_critics(dag.spec, n_actions, n_skills, network, cfg, seed)
         if len(self.critics) == 1:
             heads = {"skills": Head(self.critics[0], PurposeReward(purpose, slice(None)))}
         else:
@@ -111,7 +112,9 @@ class DQNSkills:
     def observe(
         self, obs: np.ndarray, node: int, next_obs: np.ndarray, k: int, r: float, t: bool
     ) -> None:
-        self.learner.observe(obs, node, 0.0, next_obs, False, k, self.walker.env_steps - self.start)
+        if node < self.n_actions:  # a decision the skills can make (flat: primitives only)
+            done = self.walker.env_steps - self.start
+            self.learner.observe(obs, node, 0.0, next_obs, False, k, done)
 
     def after(self, done: int) -> None:
         pass
@@ -125,6 +128,7 @@ def learn_skills(
     walker: Walker,
     explorer: Explorer,
     n_skills: int,
+    n_actions: int,
     option_length: int,
     epsilon: LinearSchedule,
     steps: int,
@@ -133,9 +137,8 @@ def learn_skills(
     progress: Callable[[int], None] | None = None,
 ) -> LevelSkills:
     """Run the behaviour for ``steps`` primitive steps, feeding ``learner``; returns what the
-    level keeps."""
+    level keeps. The followed skill picks among nodes ``0..n_actions-1``."""
     dag = walker.dag
-    n_actions = dag.n_nodes
     start = walker.env_steps
     hook = walker.on_decision
     walker.on_decision = chain(hook, learner.observe)

@@ -136,6 +136,7 @@ class PlannedSkills:
         model: OutcomeModel,
         purpose: EigenPurpose,
         n_skills: int,
+        n_actions: int,
         network: str,
         cfg: DQNConfig,
         steps: int,
@@ -148,9 +149,9 @@ class PlannedSkills:
     ) -> None:
         dag = walker.dag
         self.walker, self.model, self.purpose = walker, model, purpose
-        self.n_actions, self.cfg, self.fit_steps, self.seed = dag.n_nodes, cfg, fit_steps, seed
+        self.n_actions, self.cfg, self.fit_steps, self.seed = n_actions, cfg, fit_steps, seed
         self.level, self.rng, self.log = level, rng, log
-        self.critics = level_critics(dag.spec, dag.n_nodes, n_skills, network, cfg, seed)
+        self.critics = level_critics(dag.spec, n_actions, n_skills, network, cfg, seed)
         self.every = steps / replans
         self.next_plan = self.every
         self.current: Plan | None = None

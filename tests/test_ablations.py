@@ -1,0 +1,106 @@
+"""The ablations of discovery through `lash discover`: each is one override, recorded in the DAG
+and in the solve run that uses it, and changes what it says it changes."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from conftest import TINY, TINY_TASK, lash
+from lash_cli.config.laplacian import LaplacianConfig
+from lash_cli.laplacian.trainer import build_encoder
+from lash_cli.skills.storage import load_dag
+
+DOORKEY = ["env=doorkey", "env.size=6", "env.max_steps=60", "levels=2"]
+
+
+def discover(root: Path, name: str, *overrides: str) -> Path:
+    out = lash("discover", *DOORKEY, *TINY, *overrides, f"hydra.run.dir={name}", cwd=root)
+    assert out.returncode == 0, out.stderr[-3000:]
+    return root / name / "dag"
+
+
+@pytest.fixture(scope="module")
+def dags(tmp_path_factory) -> dict[str, Path]:
+    root = tmp_path_factory.mktemp("ablations")
+    return {
+        "default": discover(root, "default"),
+        "random": discover(root, "random", "skills.purpose=random"),
+        "position": discover(root, "position", "skills.purpose=position"),
+        "flat": discover(root, "flat", "skills.hierarchy=flat"),
+    }
+
+
+def test_flat_hierarchy_learns_every_level_over_primitives_only(dags):
+    nested, flat = load_dag(dags["default"]), load_dag(dags["flat"])
+    assert [s.n_actions for s in nested.skills] == [6] * 4 + [10] * 4
+    assert [s.n_actions for s in flat.skills] == [6] * 8
+    assert flat.levels[1].networks[0].n_actions == 6
+    obs = flat.levels[0].encoder.spec
+    assert obs == nested.levels[0].encoder.spec
+
+
+def test_random_purposes_come_from_the_untrained_encoder_of_the_same_seed(dags):
+    cfg = LaplacianConfig.parse(
+        {**LaplacianConfig.of("allo").to_dict(), "hidden": [32, 32], "batch_size": 64}
+    )
+    for name, untrained in (("random", True), ("default", False)):
+        encoder = load_dag(dags[name]).levels[1].encoder
+        fresh = build_encoder(cfg, encoder.spec, 0 * 1000 + 2, "auto")
+        trained, initial = encoder.state_dict(), fresh.state_dict()
+        assert trained.keys() == initial.keys()
+        same = all(
+            torch.equal(trained[k], initial[k])
+            for k in trained
+            if not k.endswith(("mean", "ready"))  # the centre is fitted to data, not trained
+        )
+        assert same == untrained, name
+    metrics = json.loads((dags["random"].parent / "metrics.json").read_text())
+    assert metrics["levels"][0]["laplacian"]["steps"] == 0
+
+
+def test_position_purposes_read_the_agents_position_only(dags):
+    dag = load_dag(dags["position"])
+    encoder = dag.levels[0].encoder
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(-0.5, 1.0, (64, encoder.spec.dim)).astype(np.float32)
+    other = obs.copy()
+    other[:, 2:] = rng.uniform(0, 1, (64, encoder.spec.dim - 2))  # direction, key, door
+    assert np.array_equal(encoder.embed(obs), encoder.embed(other))
+    other[:, 0] += 0.1
+    assert not np.allclose(encoder.embed(obs), encoder.embed(other))
+    out = lash("discover", *DOORKEY, "skills.purpose=position", "env.obs=grid", cwd=dags["flat"])
+    assert out.returncode == 2
+    assert "skills.purpose=position needs env.obs=compact" in out.stderr.strip()
+
+
+def test_solve_and_evaluate_name_the_ablation(dags, tmp_path):
+    runs = []
+    for name in ("default", "random", "flat"):
+        out = lash("solve", *TINY_TASK, f"dag={dags[name]}", f"hydra.run.dir={name}", cwd=tmp_path)
+        assert out.returncode == 0, out.stderr[-3000:]
+        runs.append(str(tmp_path / name))
+    found = json.loads((tmp_path / "random" / "metrics.json").read_text())["discovery"]
+    assert found == {
+        "purpose": "random",
+        "hierarchy": "dag",
+        "learner": "planned",
+        "explorer": "frontier",
+    }
+    out = lash(
+        "evaluate",
+        f"runs=[{','.join(runs)}]",
+        "figures=false",
+        "resamples=100",
+        "hydra.run.dir=ev",
+        cwd=tmp_path,
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    rows = json.loads((tmp_path / "ev" / "results.json").read_text())["rows"]
+    assert {r["method"] for r in rows} == {
+        "LaSH 2-level",
+        "LaSH 2-level, random purposes",
+        "LaSH 2-level, flat",
+    }
