@@ -73,13 +73,31 @@ def check_run(run: Path, method: str, learns: bool) -> dict:
         ("rnd", ["baseline.hidden=[32]"]),
         ("dceo", ["baseline.laplacian.hidden=[32]", "baseline.laplacian.batch_size=32"]),
         ("random", []),
+        ("frontier", []),
     ],
 )
 def test_each_baseline_writes_the_metrics_contract(run_lash, tmp_path, baseline, extra):
     out = run_lash("baseline", f"baseline={baseline}", *TINY_TASK, *extra, "hydra.run.dir=run")
     assert out.returncode == 0, out.stderr
-    m = check_run(tmp_path / "run", baseline, learns=baseline != "random")
+    m = check_run(tmp_path / "run", baseline, learns=baseline not in ("random", "frontier"))
     assert m["pretrain_env_steps"] == 0 and m["actions"] == "primitives"
+
+
+def test_the_frontier_explorer_opens_the_door_before_the_random_walk(run_lash, tmp_path):
+    first = {}
+    for baseline in ("random", "frontier"):
+        out = run_lash(
+            "baseline",
+            f"baseline={baseline}",
+            *TINY_TASK,
+            "budget=3000",
+            f"hydra.run.dir={baseline}",
+        )
+        assert out.returncode == 0, out.stderr
+        m = json.loads((tmp_path / baseline / "metrics.json").read_text())
+        assert m["success"], baseline
+        first[baseline] = m["first_success_step"]
+    assert first["frontier"] < first["random"], first
 
 
 def test_solve_augmented_and_random_walk(run_lash, tmp_path, dag):

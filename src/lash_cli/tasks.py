@@ -38,6 +38,7 @@ from lash_cli.report.figures import WorldMap, grid_figure, save_figure, visits_a
 from lash_cli.runs import Run, RunLoop, atomic_write_text, flatten_config
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
+from lash_cli.skills.explore import ExplorerAgent
 from lash_cli.skills.storage import MANIFEST, DAGError, load_dag, read_manifest
 
 LAYOUT_FIELDS = (
@@ -174,11 +175,18 @@ def action_set(dag: SkillDAG, actions: str, levels: int | None) -> list[int]:
 
 
 def build_agent(
-    cfg: TaskRunConfig, env: World, n_actions: int, rng: np.random.Generator, log: LogFn
+    cfg: TaskRunConfig,
+    env: World,
+    dag: SkillDAG,
+    n_actions: int,
+    rng: np.random.Generator,
+    log: LogFn,
 ) -> TaskAgent:
     spec = env.obs_spec
     if cfg.method in ("random", "lash_random_walk"):
         return RandomAgent(n_actions, rng)
+    if cfg.method == "frontier":
+        return ExplorerAgent(dag, rng)
     if cfg.method == "dceo":
         assert cfg.dceo is not None
         return DCEOAgent(
@@ -279,7 +287,7 @@ def run_task(cfg: TaskRunConfig, run: Run, config: Mapping[str, Any]) -> dict[st
     else:
         dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_spec)
     actions = action_set(dag, cfg.actions, cfg.dag_levels)
-    agent = build_agent(cfg, env, len(actions), rng, run.log)
+    agent = build_agent(cfg, env, dag, len(actions), rng, run.log)
     walker = Walker(env, dag, max_node_steps=cfg.train.max_node_steps, gamma=cfg.agent.gamma)
     pretrain = (dag.env_steps or 0) if cfg.dag is not None else 0
     metrics = first_metrics(cfg, env, dag, actions, pretrain)

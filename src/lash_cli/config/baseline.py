@@ -10,7 +10,7 @@ from lash_cli.config import Section, at_least, positive, unit, widths
 from lash_cli.config.laplacian import LaplacianConfig
 from lash_cli.core.errors import ConfigError
 
-BASELINES = ("dqn", "rnd", "dceo", "random")
+BASELINES = ("dqn", "rnd", "dceo", "random", "frontier")
 
 
 @dataclass(frozen=True)

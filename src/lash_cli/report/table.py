@@ -16,8 +16,14 @@ from scipy import stats
 
 from lash_cli.report.collect import RunRecord
 
-METHOD_ORDER = ("lash", "lash_random_walk", "dceo", "rnd", "dqn", "random")
-BASELINE_NAMES = {"dqn": "DQN", "rnd": "RND", "dceo": "DCEO", "random": "Primitives (random walk)"}
+METHOD_ORDER = ("lash", "lash_random_walk", "frontier", "dceo", "rnd", "dqn", "random")
+BASELINE_NAMES = {
+    "dqn": "DQN",
+    "rnd": "RND",
+    "dceo": "DCEO",
+    "random": "Primitives (random walk)",
+    "frontier": "Frontier explorer (primitives)",
+}
 COLUMNS = (
     "env",
     "method",

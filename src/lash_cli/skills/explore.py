@@ -17,6 +17,8 @@ from typing import Protocol
 import numpy as np
 
 from lash_cli.config.discover import ExplorerConfig
+from lash_cli.core.decisions import Outcome
+from lash_cli.core.state import State
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.model import OutcomeModel, value_iteration
@@ -95,6 +97,38 @@ class FrontierExplorer:
             self.q, self._planned_for = q[0], now
         row = self.q[state]
         return int(rng.choice(np.flatnonzero(row >= row.max() - 1e-12)))
+
+
+class ExplorerAgent:
+    """Discovery's frontier explorer as a task's behaviour over the primitives, learning
+    nothing (``lash baseline baseline=frontier``): what the exploration alone finds, without
+    the Laplacian or skills. Its "final policy" is the uniform random walk: it has none."""
+
+    updates = 0
+
+    def __init__(self, dag: SkillDAG, rng: np.random.Generator) -> None:
+        self.dag, self.rng, self.n_actions = dag, rng, dag.n_nodes
+        self.model = OutcomeModel(dag.spec)
+        self.explorer = FrontierExplorer(self.model)
+
+    def act(self, obs: np.ndarray, step: int) -> int:
+        return self.explorer.select(obs, self.dag, self.rng)
+
+    def greedy(self, obs: np.ndarray, epsilon: float) -> int:
+        return int(self.rng.integers(self.n_actions))
+
+    def observe(self, obs: np.ndarray, action: int, out: Outcome, step: int) -> None:
+        self.model.add(obs, action, out.obs, out.steps)
+
+    def values(self, obs: np.ndarray) -> np.ndarray | None:
+        return None
+
+    def state_dict(self) -> State:
+        return {"model": self.model.state_dict()}
+
+    def load_state_dict(self, state: State) -> None:
+        self.model.load_state_dict(state["model"])
+        self.explorer = FrontierExplorer(self.model)
 
 
 def make_explorer(cfg: ExplorerConfig, model: OutcomeModel) -> Explorer:
