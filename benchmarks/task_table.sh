@@ -37,7 +37,7 @@ jobs() {
         wanted lash && echo "$ROOT/$exp/lash/seed$s solve experiment=$exp seed=$s $dag"
         wanted lash_l1 && echo "$ROOT/$exp/lash_l1/seed$s solve experiment=$exp seed=$s $dag solve.levels=1"
         wanted lash_random_walk && echo "$ROOT/$exp/lash_random_walk/seed$s solve experiment=$exp seed=$s $dag solve.mode=random_walk"
-        for b in random dqn rnd dceo; do
+        for b in random frontier dqn rnd dceo; do
           wanted $b && echo "$ROOT/$exp/$b/seed$s baseline experiment=$exp seed=$s baseline=$b"
           wanted ${b}_total && echo "$ROOT/$exp/${b}_total/seed$s baseline experiment=$exp seed=$s baseline=$b equal_total=$ROOT/dags/$env/seed$s/dag"
         done
