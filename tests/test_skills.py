@@ -168,6 +168,29 @@ def test_frontier_explorer_plans_its_way_to_the_nearest_untried_node():
     assert {fr.select(c, dag, np.random.default_rng(i)) for i in range(50)} == set(range(2, n))
 
 
+def test_a_terminal_state_is_absorbing_so_the_frontier_does_not_head_back_to_it():
+    dag = small_dag(levels=1)
+    n = dag.n_nodes
+    a, b, lava = (np.array(v, np.float32) for v in ([0, 0], [1, 0], [5, 5]))
+    for terminal in (False, True):
+        model = OutcomeModel(V2)
+        for node in range(n):  # from a: node 0 into lava, every other node to b
+            model.record(a, node, lava if node == 0 else b, 1, 0.0, terminal and node == 0)
+        model.record(b, 0, a, 1, 0.0, False)  # b still has untried nodes 1..n-1
+        nxt, _ = model.tables(n, explored=True)
+        picks = {
+            FrontierExplorer(model).select(a, dag, np.random.default_rng(i)) for i in range(40)
+        }
+        if terminal:  # lava leads nowhere: head for b's untried nodes
+            assert list(nxt[model.get(lava)]) == [model.get(lava)] * n
+            assert picks == set(range(1, n))
+        else:  # lava's nodes look untried and are as near as b's
+            assert (nxt[model.get(lava)] < 0).all() and 0 in picks
+        copy = OutcomeModel(V2)
+        copy.load_state_dict(model.state_dict())
+        assert copy.terminals == int(terminal)
+
+
 def test_explorers_aim_at_what_exploration_has_not_run_the_planner_sees_everything():
     dag = small_dag(levels=1)
     n = dag.n_nodes

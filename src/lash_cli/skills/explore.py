@@ -78,7 +78,7 @@ class FrontierExplorer:
     def __init__(self, model: OutcomeModel, explored: bool = True) -> None:
         self.model, self.explored = model, explored
         self.q: np.ndarray | None = None
-        self._planned_for: tuple[int, int] | None = None  # (pairs known, nodes)
+        self._planned_for: tuple[int, int, int] | None = None  # (pairs, terminals, nodes)
 
     def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int:
         state = self.model.get(obs, explored=self.explored)
@@ -89,7 +89,7 @@ class FrontierExplorer:
         if len(untried):
             return int(rng.choice(untried))
         pairs = self.model.explored_pairs if self.explored else self.model.pairs
-        now = (pairs, dag.n_nodes)
+        now = (pairs, self.model.terminals, dag.n_nodes)
         if self.q is None or self._planned_for != now or state >= len(self.q):
             q, _ = value_iteration(
                 nxt, steps, self.GAMMA, unknown=1.0, tol=0.0, max_iterations=self.HORIZON
@@ -118,7 +118,7 @@ class ExplorerAgent:
         return int(self.rng.integers(self.n_actions))
 
     def observe(self, obs: np.ndarray, action: int, out: Outcome, step: int) -> None:
-        self.model.add(obs, action, out.obs, out.steps)
+        self.model.record(obs, action, out.obs, out.steps, out.reward, out.terminated)
 
     def values(self, obs: np.ndarray) -> np.ndarray | None:
         return None

@@ -13,6 +13,10 @@ It answers two questions through one set of tables:
   only skill learning ran count as untried there (``explorer.memory=run`` counts them too; it
   measured worse on DoorKey-16, docs/RESULTS.md).
 
+A state an episode terminated in (lava, a task's success) can never be left, so none of its
+nodes can be tried: the tables show it absorbing (every node a self-loop), or the explorers would
+head back to it for its "untried" nodes forever.
+
 :func:`value_iteration` is the one dynamic-programming routine over it."""
 
 from __future__ import annotations
@@ -46,8 +50,10 @@ class OutcomeModel:
         self._seen_at = np.zeros((0, 0), np.int64)  # level of each pair's last sighting
         self._explored = np.zeros((0, 0), np.int64)  # 1 where exploration ran the pair
         self._known = np.zeros(0, bool)  # the state took part in an exploration decision
+        self._terminal = np.zeros(0, bool)  # an episode terminated on arriving there
+        self.terminals = 0
         self._visits = np.zeros(0, np.int64)  # arrivals during exploration
-        self._view: tuple[tuple[int, int, int], np.ndarray] | None = None  # explored tables
+        self._view: tuple[tuple[int, ...], np.ndarray] | None = None  # explored tables
 
     def _grow(self, rows: int, cols: int) -> None:
         r, c = self._next.shape
@@ -59,7 +65,7 @@ class OutcomeModel:
             new = np.full((rows, cols), fill, np.int64)
             new[:r, :c] = getattr(self, name)
             setattr(self, name, new)
-        for name in ("_obs", "_known", "_visits"):
+        for name in ("_obs", "_known", "_visits", "_terminal"):
             old = getattr(self, name)
             new = np.zeros((rows, *old.shape[1:]), old.dtype)
             new[:r] = old
@@ -103,10 +109,15 @@ class OutcomeModel:
         return int(self._next[state, node]) if node < self.n_nodes else -1
 
     def record(
-        self, obs: np.ndarray, node: int, next_obs: np.ndarray, steps: int, _r: float, _t: bool
+        self, obs: np.ndarray, node: int, next_obs: np.ndarray, steps: int, _r: float, t: bool
     ) -> None:
         """A :class:`~lash_cli.skills.execute.Walker` decision hook."""
         self.add(obs, node, next_obs, steps)
+        if t:
+            s2 = self.index[state_key(next_obs)]
+            if not self._terminal[s2]:
+                self._terminal[s2] = True
+                self.terminals += 1
 
     def observations(self) -> np.ndarray:
         """``(S, *shape)``: the states in index order."""
@@ -121,18 +132,29 @@ class OutcomeModel:
     ) -> tuple[np.ndarray, np.ndarray]:
         """``(next (S, N), steps (S, N))`` over nodes ``0..n_nodes-1``, with ``-1`` where the
         pair was never run (given ``level``: not run during that level; ``explored``: not
-        run while exploring)."""
+        run while exploring). Terminal states are absorbing."""
         self._grow(self.n_states, n_nodes)
         s = self.n_states
         nxt = self._next[:s, :n_nodes]
         if explored:
-            key = (self.explored_pairs, s, n_nodes)  # explorers ask at every step: keep it
+            key = (self.explored_pairs, self.terminals, s, n_nodes)  # asked at every step: kept
             if self._view is None or self._view[0] != key:
-                self._view = key, np.where(self._explored[:s, :n_nodes] == 1, nxt, -1)
+                view = np.where(self._explored[:s, :n_nodes] == 1, nxt, -1)
+                self._view = key, self._absorbing(view)
             nxt = self._view[1]
         if level is not None:
             nxt = np.where(self._seen_at[:s, :n_nodes] == level, nxt, -1)
+        if level is not None or not explored:
+            nxt = self._absorbing(nxt)
         return nxt, self._steps[:s, :n_nodes]
+
+    def _absorbing(self, nxt: np.ndarray) -> np.ndarray:
+        """``nxt`` with every terminal state's row a self-loop (unchanged without any)."""
+        if not self.terminals:
+            return nxt
+        s = len(nxt)
+        terminal = self._terminal[:s, None]
+        return np.where(terminal, np.arange(s)[:, None], nxt)
 
     def state_dict(self) -> State:
         s, n = self.n_states, self.n_nodes
@@ -141,6 +163,7 @@ class OutcomeModel:
             **{name[1:]: getattr(self, name)[:s, :n] for name, _ in _TABLES},
             "known": self._known[:s],
             "visits": self._visits[:s],
+            "terminal": self._terminal[:s],
             "level": self.level,
             "exploring": self.exploring,
         }
@@ -152,6 +175,8 @@ class OutcomeModel:
         self._known = np.array(state["known"], bool)
         self._visits = np.array(state["visits"], np.int64)
         self.n_states, self.n_nodes = self._next.shape
+        self._terminal = np.array(state.get("terminal", np.zeros(self.n_states, bool)), bool)
+        self.terminals = int(self._terminal.sum())
         self.level, self.exploring = int(state["level"]), bool(state["exploring"])
         self.index = {state_key(o): i for i, o in enumerate(self._obs)}
         self.pairs = int((self._next >= 0).sum())
