@@ -6,6 +6,7 @@ command: evaluate
 runs: outputs/multirun     # a folder, a glob, or a list [a, b]: every run folder below is read
 group_by: []               # extra config keys to split rows by, e.g. [levels, explorer]
 sort: env                  # env (LaSH first, then baselines) or a column, e.g. success_rate
+layouts: separate          # separate: a table per layout_seed | pooled: one row over every layout (figures stay per layout)
 only_env: null             # keep runs of this env name (fourrooms, doorkey) or env label
 figures: true
 discover_figures: 1        # discover runs per env whose eigenvectors, skills and walks are drawn
@@ -29,3 +30,4 @@ hydra:
         lash evaluate 'runs=[outputs/multirun/solve,outputs/multirun/baseline]' sort=success_rate
         lash evaluate runs=outputs/discover/fourrooms/<time>      # one discover run's figures
         lash evaluate runs=outputs/bench group_by=[levels]
+        lash evaluate runs=outputs/bench layouts=pooled       # rows over layout_seed 0..4 together

@@ -129,3 +129,27 @@ def test_evaluate_cli_mixed_envs_get_one_table_each(run_lash, tmp_path):
     assert md.count("### ") == 2
     result = json.loads((tmp_path / "ev" / "results.json").read_text())
     assert len(result["rows"]) == 2 and result["n_runs"] == 3
+
+
+def test_layouts_are_separate_tables_or_one_pooled_row(tmp_path):
+    for layout, steps in ((0, [100, 300]), (3, [None, 500])):
+        for i, s in enumerate(steps):
+            write_run(
+                tmp_path,
+                f"dqn_l{layout}_{i}",
+                env={**ENV, "layout_seed": layout},
+                success=s is not None,
+                first_success_step=s,
+                first_success_step_total=s,
+            )
+    runs, _ = collect([str(tmp_path)])
+    separate = summarize(runs, resamples=100)
+    assert sorted((r["env"], r["runs"], r["success_rate"]) for r in separate) == [
+        ("doorkey-16 layout 3 open_door T=100", 2, 0.5),
+        ("doorkey-16 open_door T=100", 2, 1.0),
+    ]
+    (pooled,) = summarize(runs, resamples=100, pooled=True)
+    assert pooled["env"] == "doorkey-16 (pooled layouts) open_door T=100"
+    assert (pooled["runs"], pooled["layouts"], pooled["success_rate"]) == (4, 2, 0.75)
+    assert pooled["steps_median"] == 300
+    assert "| DQN | 4 (2 layouts) | 75% [" in to_markdown([pooled], [])

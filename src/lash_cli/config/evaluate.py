@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Annotated, Any
 
-from lash_cli.config import Section, at_least
+from lash_cli.config import Section, at_least, one_of
 from lash_cli.core.errors import ConfigError
 
 
@@ -16,6 +16,7 @@ class EvaluateConfig(Section):
     runs: list[str]
     group_by: list[str]
     sort: str
+    layouts: Annotated[str, one_of("separate", "pooled")]
     only_env: str | None
     figures: bool
     discover_figures: Annotated[int, at_least(0)]

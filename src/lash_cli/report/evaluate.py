@@ -55,7 +55,9 @@ def evaluate(cfg: EvaluateConfig, out: Path, console: Console) -> dict[str, Any]
         console.print(f"[yellow]skipped[/yellow] {path}: {reason}")
     if not records:
         raise ConfigError(f"runs={cfg.runs}: no complete run to evaluate ({len(skipped)} skipped)")
-    rows = tab.sort_rows(tab.summarize(records, cfg.group_by, cfg.seed, cfg.resamples), cfg.sort)
+    pooled = cfg.layouts == "pooled"
+    rows = tab.summarize(records, cfg.group_by, cfg.seed, cfg.resamples, pooled)
+    rows = tab.sort_rows(rows, cfg.sort)
     envs = list(dict.fromkeys(r["env"] for r in rows))
     if len(envs) > 1:
         console.print(f"runs of {len(envs)} envs: one table per env")

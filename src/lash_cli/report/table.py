@@ -28,6 +28,7 @@ COLUMNS = (
     "env",
     "method",
     "runs",
+    "layouts",
     "successes",
     "success_rate",
     "success_ci_low",
@@ -60,10 +61,12 @@ def method_label(m: dict[str, Any]) -> str:
     return label + (" at equal total steps" if m.get("equal_total") else "")
 
 
-def env_label(m: dict[str, Any]) -> str:
+def env_label(m: dict[str, Any], pooled: bool = False) -> str:
+    """The task a run was on; ``pooled``: any layout of it."""
     e = m.get("env", {})
     size = f"-{e.get('size')}" if e.get("name") == "doorkey" else ""
     layout = f" layout {e.get('layout_seed')}" if e.get("layout_seed") else ""
+    layout = " (pooled layouts)" if pooled else layout
     seen = f" ({e['obs']})" if e.get("obs", "compact") != "compact" else ""
     name = e.get("id") or e.get("name")
     return f"{name}{size}{layout}{seen} {e.get('task')} T={e.get('max_steps')}"
@@ -101,14 +104,16 @@ def summarize(
     group_by: Sequence[str] = (),
     seed: int = 0,
     resamples: int = 10_000,
+    pooled: bool = False,
 ) -> list[dict[str, Any]]:
-    """One row per group of task runs (discover runs have no task and are left out)."""
+    """One row per group of task runs (discover runs have no task and are left out);
+    ``pooled``: the runs of every layout together, with the layouts counted."""
     groups: dict[tuple[Any, ...], list[RunRecord]] = {}
     for r in records:
         if r.command not in ("solve", "baseline"):
             continue
         key = (
-            env_label(r.metrics),
+            env_label(r.metrics, pooled),
             method_label(r.metrics),
             r.metrics.get("budget"),
             *(lookup(r, k) for k in group_by),
@@ -128,6 +133,7 @@ def summarize(
             "method": key[1],
             **{k: v for k, v in zip(group_by, key[3:], strict=True)},
             "runs": len(runs),
+            "layouts": len({x.get("env", {}).get("layout_seed") for x in m}),
             "successes": int(sum(success)),
             "success_rate": float(np.mean(success)),
             "success_ci_low": lo,
@@ -198,7 +204,7 @@ def display_rows(rows: list[dict[str, Any]], group_by: Sequence[str]) -> list[li
             [
                 r["method"],
                 *(str(r[k]) for k in group_by),
-                str(r["runs"]),
+                str(r["runs"]) + (f" ({r['layouts']} layouts)" if r["layouts"] > 1 else ""),
                 f"{r['success_rate']:.0%} [{r['success_ci_low']:.0%}, {r['success_ci_high']:.0%}]",
                 steps,
                 median,
