@@ -2,7 +2,8 @@
 # The solve/baseline benchmark of docs/RESULTS.md: a 3-level DAG per seed, then every method on
 # every benchmark task with 10 seeds and the preset's task budget (the same for all methods).
 # One job per run, JOBS at a time (default: the number of cores); a run whose metrics.json says
-# "complete" is skipped, so the script can be stopped and started again.
+# "complete" is skipped, so the script can be stopped and started again. Each finished run prints
+# how many are done and the remaining time at the mean run time so far.
 # Usage: benchmarks/task_table.sh            then: python benchmarks/task_table.py
 # Subsets: ENVS="doorkey16_short" METHODS="lash lash_l1 lash_random_walk" SEEDS="0 1 2"
 # A baseline name with _total (dqn_total, ...) runs it at LaSH's total env steps: the budget plus
@@ -52,19 +53,33 @@ jobs() {
   done
 }
 
+complete() { grep -qs '"status": "complete"' "$1/metrics.json"; }
+
 run_one() {
   dir=$1; shift
-  if grep -qs '"status": "complete"' "$dir/metrics.json"; then echo "skip $dir"; return 0; fi
+  if complete "$dir"; then echo "skip $dir"; return 0; fi
   rm -rf "$dir"
   start=$(date +%s)
   if lash "$@" $COMMON "hydra.run.dir=$dir" > "$dir.log" 2>&1; then
-    echo "done $dir in $(( $(date +%s) - start )) s"
+    seconds=$(( $(date +%s) - start ))
+    echo "$seconds" >> "$LEDGER"
+    # remaining time: the mean run so far, times the runs left, over the parallel jobs
+    read -r n eta < <(awk -v total="$PENDING" -v jobs="$JOBS" \
+      '{s += $1} END {printf "%d %.0f\n", NR, s / NR * (total - NR) / jobs / 60}' "$LEDGER")
+    echo "done $dir in $seconds s [$n/$PENDING, about $eta min left]"
   else
     echo "FAILED $dir (see $dir.log)"
   fi
 }
-export -f run_one
-export COMMON
+export -f run_one complete
+export COMMON JOBS
 
 mkdir -p "$ROOT"
-jobs | xargs -P "$JOBS" -L 1 bash -c 'mkdir -p "$(dirname "$0")"; run_one "$0" "$@"'
+PLAN=$(jobs)
+PENDING=0
+while read -r dir _; do complete "$dir" || PENDING=$((PENDING + 1)); done <<< "$PLAN"
+LEDGER=$(mktemp)
+trap 'rm -f "$LEDGER"' EXIT
+export PENDING LEDGER
+echo "$PENDING of $(wc -l <<< "$PLAN") runs to do, $JOBS at a time"
+xargs -P "$JOBS" -L 1 bash -c 'mkdir -p "$(dirname "$0")"; run_one "$0" "$@"' <<< "$PLAN"
