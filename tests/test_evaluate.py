@@ -153,3 +153,16 @@ def test_layouts_are_separate_tables_or_one_pooled_row(tmp_path):
     assert (pooled["runs"], pooled["layouts"], pooled["success_rate"]) == (4, 2, 0.75)
     assert pooled["steps_median"] == 300
     assert "| DQN | 4 (2 layouts) | 75% [" in to_markdown([pooled], [])
+
+
+def test_equal_total_runs_share_a_row_whatever_their_dags_discovery_steps(tmp_path):
+    for i, extra in enumerate((165_010, 165_031)):
+        total = {"dag": f"d{i}", "discovery_env_steps": extra}
+        write_run(tmp_path, f"t{i}", budget=1000 + extra, equal_total=total)
+    write_run(tmp_path, "plain")
+    runs, _ = collect([str(tmp_path)])
+    rows = {r["method"]: r for r in summarize(runs, resamples=100)}
+    total = rows["DQN at equal total steps"]
+    assert (total["runs"], total["budget"], total["budget_max"]) == (2, 166_010, 166_031)
+    assert rows["DQN"]["runs"] == 1 and rows["DQN"]["budget"] == 1000
+    assert "| 166,010–166,031 |" in to_markdown(list(rows.values()), [])

@@ -42,6 +42,7 @@ COLUMNS = (
     "final_success_rate",
     "final_mean_return",
     "budget",
+    "budget_max",
 )
 
 
@@ -112,10 +113,12 @@ def summarize(
     for r in records:
         if r.command not in ("solve", "baseline"):
             continue
+        # a budget of discovery + task steps varies by the seed's DAG: one row for all of them
+        budget = "equal total" if r.metrics.get("equal_total") else r.metrics.get("budget")
         key = (
             env_label(r.metrics, pooled),
             method_label(r.metrics),
-            r.metrics.get("budget"),
+            budget,
             *(lookup(r, k) for k in group_by),
         )
         groups.setdefault(key, []).append(r)
@@ -146,7 +149,8 @@ def summarize(
             "steps_total_mean": float(np.mean(totals)) if totals else None,
             "final_success_rate": float(np.mean([x["final_success_rate"] for x in m])),
             "final_mean_return": float(np.mean([x["final_mean_return"] for x in m])),
-            "budget": key[2],
+            "budget": min(x["budget"] for x in m),
+            "budget_max": max(x["budget"] for x in m),
             "_method_key": METHOD_ORDER.index(m[0]["method"])
             if m[0]["method"] in METHOD_ORDER
             else 99,
@@ -211,7 +215,8 @@ def display_rows(rows: list[dict[str, Any]], group_by: Sequence[str]) -> list[li
                 _fmt(r["steps_total_mean"], "int"),
                 _fmt(r["final_success_rate"], "pct"),
                 _fmt(r["final_mean_return"]),
-                _fmt(r["budget"], "int"),
+                _fmt(r["budget"], "int")
+                + ("" if r["budget_max"] == r["budget"] else f"–{r['budget_max']:,}"),
             ]
         )
     return out
