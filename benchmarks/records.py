@@ -31,6 +31,7 @@ FIELDS = (
     *RUN_FIELDS[4:],
     *RESULT_FIELDS,
     "equal_total_steps",  # a baseline at equal total steps: the DAG's discovery steps it got
+    "wall_seconds",  # what the run cost (docs/cluster.md), on whatever else shared the cores
 )
 
 
@@ -46,6 +47,7 @@ def record(path: Path, root: Path) -> dict | None:
         **{k: env.get(k) for k in ENV_FIELDS},
         **{k: m[k] for k in RESULT_FIELDS},
         "equal_total_steps": total["discovery_env_steps"] if total else None,
+        "wall_seconds": round(m["wall_seconds"], 1) if "wall_seconds" in m else None,
     }
 
 
