@@ -12,8 +12,9 @@ from lash_cli.core.errors import ConfigError
 from lash_cli.core.spaces import ObsSpec
 from lash_cli.envs import make_env
 from lash_cli.skills.execute import Walker
+from lash_cli.skills.locate import check_dag_fits, resolve_dag
 from lash_cli.skills.storage import DAGError, read_manifest, save_dag
-from lash_cli.tasks import action_set, check_dag_fits, resolve_dag
+from lash_cli.tasks import action_set
 from test_skills import CFG, V2, small_dag
 
 

@@ -48,7 +48,8 @@ def task_app(command: str, cfg: DictConfig) -> None:
     with user_errors(command):
         tcfg = TaskRunConfig.from_mapping(plain)  # before torch is imported: under a second
         set_threads(int(plain["torch_threads"]))
-        from lash_cli.tasks import locate_dag, run_task
+        from lash_cli.skills.locate import locate_dag
+        from lash_cli.tasks import run_task
 
         tcfg = locate_dag(tcfg)
     from lash_cli.runs import Run
