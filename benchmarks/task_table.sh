@@ -9,7 +9,8 @@
 # A baseline name with _total (dqn_total, ...) runs it at LaSH's total env steps: the budget plus
 # the discovery steps of the same seed's DAG (equal_total=).
 # DISCOVER="skills.learner=dqn" adds overrides to every discover run; TASKS="doorkey16_goal"
-# keeps only those task presets (DAGs are still made for their env).
+# keeps only those task presets (DAGs are still made for their env). LAYOUTS="0 1 2 3 4" runs every
+# env preset on each env.layout_seed, in folders .../layout<L>/... (unset: the preset's own layout).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=${ROOT:-outputs/bench}
@@ -18,6 +19,7 @@ ENVS=${ENVS:-"doorkey16_short doorkey8 fourrooms"}
 METHODS=${METHODS:-"lash lash_l1 lash_random_walk random dqn rnd dceo"}
 DISCOVER=${DISCOVER:-""}
 TASKS=${TASKS:-""}
+LAYOUTS=${LAYOUTS:-""}
 JOBS=${JOBS:-$(nproc)}
 COMMON="progress=false"
 
@@ -26,24 +28,28 @@ wanted() { [[ " $METHODS " == *" $1 "* ]]; }
 jobs() {
   # Each env's DAGs, then its tasks: a solve job of seed s starts long after DAG s is done.
   # doorkey16_short and doorkey16_goal share one MDP (layout 0, 100-step episodes): one DAG set.
+  for layout in ${LAYOUTS:-preset}; do
+  at=""; lay=""
+  [[ $layout == preset ]] || { at="/layout$layout"; lay=" env.layout_seed=$layout"; }
   for env in $ENVS; do
-    preset="experiment=$env"; [[ $env == fourrooms ]] && preset="env=fourrooms"
-    for s in $SEEDS; do echo "$ROOT/dags/$env/seed$s discover $preset seed=$s levels=3${DISCOVER:+ $DISCOVER}"; done
+    preset="experiment=$env$lay"; [[ $env == fourrooms ]] && preset="env=fourrooms$lay"
+    for s in $SEEDS; do echo "$ROOT/dags/$env$at/seed$s discover $preset seed=$s levels=3${DISCOVER:+ $DISCOVER}"; done
     exps=$env; [[ $env == doorkey16_short ]] && exps="doorkey16_short doorkey16_goal"
     [[ $env == fourrooms ]] && exps=""
     for exp in $exps; do
       [[ -z $TASKS || " $TASKS " == *" $exp "* ]] || continue
       for s in $SEEDS; do
-        dag="dag=$ROOT/dags/$env/seed$s/dag"
-        wanted lash && echo "$ROOT/$exp/lash/seed$s solve experiment=$exp seed=$s $dag"
-        wanted lash_l1 && echo "$ROOT/$exp/lash_l1/seed$s solve experiment=$exp seed=$s $dag solve.levels=1"
-        wanted lash_random_walk && echo "$ROOT/$exp/lash_random_walk/seed$s solve experiment=$exp seed=$s $dag solve.mode=random_walk"
+        dag="dag=$ROOT/dags/$env$at/seed$s/dag"
+        wanted lash && echo "$ROOT/$exp$at/lash/seed$s solve experiment=$exp$lay seed=$s $dag"
+        wanted lash_l1 && echo "$ROOT/$exp$at/lash_l1/seed$s solve experiment=$exp$lay seed=$s $dag solve.levels=1"
+        wanted lash_random_walk && echo "$ROOT/$exp$at/lash_random_walk/seed$s solve experiment=$exp$lay seed=$s $dag solve.mode=random_walk"
         for b in random frontier dqn rnd dceo; do
-          wanted $b && echo "$ROOT/$exp/$b/seed$s baseline experiment=$exp seed=$s baseline=$b"
-          wanted ${b}_total && echo "$ROOT/$exp/${b}_total/seed$s baseline experiment=$exp seed=$s baseline=$b equal_total=$ROOT/dags/$env/seed$s/dag"
+          wanted $b && echo "$ROOT/$exp$at/$b/seed$s baseline experiment=$exp$lay seed=$s baseline=$b"
+          wanted ${b}_total && echo "$ROOT/$exp$at/${b}_total/seed$s baseline experiment=$exp$lay seed=$s baseline=$b equal_total=$ROOT/dags/$env$at/seed$s/dag"
         done
       done
     done
+  done
   done
   # paper Fig. 2 right: episodic return of solve (augmented) against primitive DQN on FourRooms
   [[ " $ENVS " == *" fourrooms "* ]] || return 0
