@@ -1,8 +1,9 @@
 """The per-run records behind a published table: one CSV row per finished task run.
 
 Reads every metrics.json under the given folders (solve and baseline runs) and writes the fields
-a success table is made of, small enough to commit beside the table; `lash evaluate` on the run
-folders gives the same table.
+a success table is made of, small enough to commit beside the table; `benchmarks/tables.py`
+renders docs/RESULTS.md's tables from them, the same tables `lash evaluate` gives on the run
+folders.
 
     python benchmarks/records.py outputs/redesign --out benchmarks/results/redesign_doorkey16.csv
 """
@@ -16,6 +17,7 @@ from pathlib import Path
 
 ENV_FIELDS = ("id", "obs", "size", "layout_seed", "max_steps", "task")
 RUN_FIELDS = ("command", "method", "levels", "actions", "seed", "budget")
+DISCOVERY_FIELDS = ("purpose", "hierarchy", "learner", "explorer")
 RESULT_FIELDS = (
     "success",
     "first_success_step",
@@ -31,6 +33,7 @@ FIELDS = (
     *RUN_FIELDS[4:],
     *RESULT_FIELDS,
     "equal_total_steps",  # a baseline at equal total steps: the DAG's discovery steps it got
+    *DISCOVERY_FIELDS,  # a solve run: how its DAG was discovered (the ablations' labels)
     "wall_seconds",  # what the run cost (docs/cluster.md), on whatever else shared the cores
 )
 
@@ -39,7 +42,7 @@ def record(path: Path, root: Path) -> dict | None:
     m = json.loads(path.read_text())
     if m.get("status") != "complete" or m.get("command") not in ("solve", "baseline"):
         return None
-    env, total = m["env"], m.get("equal_total")
+    env, total, found = m["env"], m.get("equal_total"), m.get("discovery") or {}
     return {
         "path": str(path.parent.relative_to(root)),
         **{k: m.get(k) for k in RUN_FIELDS},
@@ -47,6 +50,7 @@ def record(path: Path, root: Path) -> dict | None:
         **{k: env.get(k) for k in ENV_FIELDS},
         **{k: m[k] for k in RESULT_FIELDS},
         "equal_total_steps": total["discovery_env_steps"] if total else None,
+        **{k: found.get(k) for k in DISCOVERY_FIELDS},
         "wall_seconds": round(m["wall_seconds"], 1) if "wall_seconds" in m else None,
     }
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import io
+import zlib
 from collections.abc import Sequence
 from typing import Any
 
@@ -122,12 +123,13 @@ def summarize(
             *(lookup(r, k) for k in group_by),
         )
         groups.setdefault(key, []).append(r)
-    rng = np.random.default_rng(seed)
     rows = []
     for key, runs in groups.items():
+        # a row's intervals depend on its runs only: not on the other rows or the runs' order
+        rng = np.random.default_rng([seed, zlib.crc32(repr(key).encode())])
         m = [r.metrics for r in runs]
-        success = [float(bool(x["success"])) for x in m]
-        steps = [float(x["first_success_step"]) for x in m if x["success"]]
+        success = sorted(float(bool(x["success"])) for x in m)
+        steps = sorted(float(x["first_success_step"]) for x in m if x["success"])
         totals = [float(x["first_success_step_total"]) for x in m if x["success"]]
         lo, hi = bootstrap_ci(success, np.mean, rng, resamples)
         med_lo, med_hi = bootstrap_ci(steps, np.median, rng, resamples)

@@ -1,0 +1,180 @@
+"""docs/RESULTS.md's success tables, rebuilt from the committed per-run records.
+
+Each table is a block of docs/RESULTS.md between ``<!-- tables.py: NAME -->`` and
+``<!-- end: NAME -->``, made from the CSV records of benchmarks/results/records/
+(`benchmarks/records.py` writes them from run folders) by `lash evaluate`'s own table code, so
+a block is what `lash evaluate` prints for those runs.
+
+    python benchmarks/tables.py            # print every table
+    python benchmarks/tables.py --check    # exit 1 if a block of docs/RESULTS.md differs
+    python benchmarks/tables.py --write    # rewrite the blocks of docs/RESULTS.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import csv
+import difflib
+import re
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from lash_cli.report import table as tab
+from lash_cli.report.collect import RunRecord
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from records import RESULT_FIELDS  # noqa: E402  (the writer of the records read here)
+
+ROOT = Path(__file__).resolve().parent.parent
+RECORDS = ROOT / "benchmarks" / "results" / "records"
+DOC = ROOT / "docs" / "RESULTS.md"
+BLOCK = re.compile(
+    r"<!-- tables.py: (?P<name>[\w-]+) -->\n(?P<body>.*?)<!-- end: (?P=name) -->", re.S
+)
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One table: the records it is made of, the rows kept, and evaluate's options."""
+
+    records: tuple[str, ...]
+    keep: Callable[[dict[str, str]], bool] = lambda row: True
+    pooled: bool = False
+    group_by: tuple[str, ...] = field(default=())
+
+
+def seeds(*wanted: int) -> Callable[[dict[str, str]], bool]:
+    return lambda row: int(row["seed"]) in wanted
+
+
+TABLES: dict[str, Spec] = {
+    "doorkey16_frontier": Spec(("doorkey16_frontier.csv",)),
+    "doorkey16_purpose_ablation": Spec(
+        ("doorkey16_purpose_ablation.csv", "doorkey16_lash_defaults.csv"),
+        keep=lambda row: (
+            int(row["seed"]) in (0, 1) and row["method"] == "lash" and row["levels"] == "3"
+        ),
+    ),
+    "doorkey16_grid_lash": Spec(("doorkey16_grid_lash.csv",)),
+    "lavacrossing_s9n1": Spec(("presets_lavacrossing_s9n1.csv",)),
+    "keycorridor_s3r3": Spec(("presets_keycorridor_s3r3.csv",)),
+    "doorkey16_lash_defaults": Spec(("doorkey16_lash_defaults.csv",)),
+}
+
+
+def _value(text: str) -> Any:
+    """A CSV cell back to the metrics.json value it was written from."""
+    if text == "":
+        return None
+    if text in ("True", "False"):
+        return text == "True"
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        return text
+
+
+def metrics(row: dict[str, str]) -> dict[str, Any]:
+    """The part of a run's metrics.json that `lash evaluate`'s table reads."""
+    v = {k: _value(x) for k, x in row.items()}
+    env = {k: v.get(k) for k in ("id", "size", "layout_seed", "max_steps", "task")}
+    env.update(name=v["env"], obs=v.get("obs") or "compact")
+    first = v["first_success_step"]
+    discovery = {k: v[k] for k in ("purpose", "hierarchy") if v.get(k) is not None}
+    return {
+        **{k: v[k] for k in ("command", "method", "levels", "actions", "seed", "budget")},
+        **{k: v[k] for k in RESULT_FIELDS},
+        "env": env,
+        "first_success_step_total": None if first is None else first + v["pretrain_env_steps"],
+        "equal_total": {"discovery_env_steps": v["equal_total_steps"]}
+        if v.get("equal_total_steps") is not None
+        else None,
+        "discovery": discovery or None,
+    }
+
+
+def read(spec: Spec) -> list[RunRecord]:
+    records = []
+    for name in spec.records:
+        with (RECORDS / name).open() as f:
+            for row in csv.DictReader(f):
+                if spec.keep(row):
+                    records.append(RunRecord(Path(name) / row["path"], metrics(row)))
+    return records
+
+
+def summarize_spec(spec: Spec) -> list[dict[str, Any]]:
+    """The table's rows, as `lash evaluate` makes them (defaults: bootstrap seed 0)."""
+    rows = tab.summarize(read(spec), spec.group_by, pooled=spec.pooled)
+    return tab.sort_rows(rows, "env")
+
+
+def render(spec: Spec) -> str:
+    rows = summarize_spec(spec)
+    lines: list[str] = []
+    for env in dict.fromkeys(r["env"] for r in rows):
+        part = [r for r in rows if r["env"] == env]
+        h = tab.headers(spec.group_by)
+        lines += [f"#### {env} (task budget {part[0]['budget']:,} env steps)", ""]
+        lines += ["| " + " | ".join(h) + " |", "|" + "---|" * len(h)]
+        lines += ["| " + " | ".join(c) + " |" for c in tab.display_rows(part, spec.group_by)]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def blocks(doc: str) -> dict[str, str]:
+    return {m["name"]: m["body"] for m in BLOCK.finditer(doc)}
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--check", action="store_true", help="compare with the doc's blocks")
+    mode.add_argument("--write", action="store_true", help="rewrite the doc's blocks")
+    p.add_argument("--doc", type=Path, default=DOC)
+    args = p.parse_args()
+    tables = {name: render(spec) for name, spec in TABLES.items()}
+    if not (args.check or args.write):
+        for name, text in tables.items():
+            print(f"<!-- tables.py: {name} -->\n{text}<!-- end: {name} -->\n")
+        return 0
+    doc = args.doc.read_text()
+    found = blocks(doc)
+    unknown = sorted(set(found) - set(tables))
+    if unknown:
+        print(f"{args.doc}: blocks with no table in tables.py: {', '.join(unknown)}")
+        return 1
+    if args.write:
+        new = BLOCK.sub(
+            lambda m: (
+                f"<!-- tables.py: {m['name']} -->\n{tables[m['name']]}<!-- end: {m['name']} -->"
+            ),
+            doc,
+        )
+        args.doc.write_text(new)
+        missing = sorted(set(tables) - set(found))
+        print(f"rewrote {len(found)} blocks" + (f"; not in the doc: {missing}" if missing else ""))
+        return 0
+    bad = 0
+    for name, text in tables.items():
+        if name not in found:
+            print(f"{args.doc}: no block for table {name!r}")
+            bad += 1
+        elif found[name] != text:
+            bad += 1
+            print(f"{args.doc}: table {name!r} differs from its records:")
+            sys.stdout.writelines(
+                difflib.unified_diff(
+                    found[name].splitlines(True), text.splitlines(True), "doc", "records"
+                )
+            )
+    print(f"{len(tables) - bad} of {len(tables)} tables equal their records")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
