@@ -147,3 +147,22 @@ def test_dag_latest_picks_the_newest_matching_run(tmp_path):
     assert resolve_dag(str(new.parent), CFG, root) == new  # a run folder holding dag/
     with pytest.raises(DAGError, match="does not exist"):
         resolve_dag(str(tmp_path / "nowhere"), CFG, root)
+
+
+def test_dceo_batching_takes_k_times_the_batch_k_times_less_often():
+    """The same samples per env step as DQN's schedule in 1/k of the gradient steps."""
+    from lash_cli.agents.dceo import DCEOAgent
+    from lash_cli.config.baseline import DCEOConfig
+    from lash_cli.config.laplacian import LaplacianConfig
+
+    lap = LaplacianConfig.of("allo", d=3, hidden=[16], batch_size=8)
+    agent_cfg = DQNConfig.of("dqn", hidden=[8], batch_size=8, train_freq=4, target_update=100)
+    for k in (1, 3):
+        cfg = DCEOConfig(0.9, 0.1, 0.99, 0.01, 2, k, 1000, lap)
+        agent = DCEOAgent(
+            V2, 3, cfg, agent_cfg, TrainConfig.of("default"), 100, 0, np.random.default_rng(0)
+        )
+        learner = agent.learner
+        assert (learner.cfg.train_freq, learner.cfg.batch_size) == (4 * k, 8 * k)
+        assert learner.heads["main"].critic.cfg.target_update == 100 // k
+        assert learner.heads["options"].relabel.laplacian.cfg.batch_size == 8 * k

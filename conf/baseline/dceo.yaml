@@ -10,8 +10,9 @@ termination: 0.1          # per-step option termination probability (mean durati
 option_gamma: 0.99        # discount of the option learners
 option_epsilon: 0.01      # ε of an executing option (DCEO's)
 laplacian_every: 2        # learner updates per Laplacian gradient step
+batching: 4               # k: each gradient step (critics, Laplacian) on k× the batch, k× less often: the same samples per env step in 1/k of the steps
 trajectory_capacity: 200000
 laplacian:
   d: 11                   # 10 options, as DCEO's MiniGrid runs
-  hidden: [256, 256]
-  batch_size: 128
+  hidden: [128, 128]      # narrower than discovery's 3×256: with batching, what brings DCEO to the others' speed
+  batch_size: 128         # before batching (the Laplacian then sees 128 k pairs per step)

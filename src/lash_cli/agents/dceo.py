@@ -6,7 +6,9 @@ Behaviour: when ε-exploration fires, an option starts with probability ``option
 (uniformly chosen; it then acts greedily and ends with probability ``termination`` after
 every step, mean duration 1/termination), else a random primitive. The main critic learns the
 extrinsic reward; the options are a second critic of the same off-policy learner, their
-batches relabelled by :class:`OptionRewards`."""
+batches relabelled by :class:`OptionRewards`. ``batching`` trades gradient steps for batch size
+at the same samples per env step: on one CPU core a step on a large batch costs far less than
+as many steps on its parts."""
 
 from __future__ import annotations
 
@@ -87,17 +89,24 @@ class DCEOAgent:
         log: LogFn | None = None,
     ) -> None:
         self.cfg, self.n_actions, self.rng = cfg, n_actions, rng
+        k = cfg.batching  # k× the batch, k× less often: the same samples per env step
+        agent = agent.replace(
+            train_freq=agent.train_freq * k,
+            batch_size=agent.batch_size * k,
+            target_update=max(1, agent.target_update // k),  # the same copies per env step
+        )
+        laplacian = cfg.laplacian.replace(batch_size=cfg.laplacian.batch_size * k)
         main = Critic(spec, n_actions, 1, agent, seed)
         replay = make_replay(agent, spec)
         self.n_options = cfg.laplacian.d - 1
         self.options = Critic(
             spec, n_actions, self.n_options, agent.replace(gamma=cfg.option_gamma), seed + 1
         )
-        encoder = build_encoder(cfg.laplacian, spec, seed + 2, agent.torso)
+        encoder = build_encoder(laplacian, spec, seed + 2, agent.torso)
         self.trajectories = TrajectoryBuffer(cfg.trajectory_capacity, spec)
         relabel = OptionRewards(
             encoder,
-            LaplacianLearner(cfg.laplacian, encoder, seed + 2),
+            LaplacianLearner(laplacian, encoder, seed + 2),
             self.trajectories,
             main,
             cfg.laplacian_every,

@@ -30,6 +30,7 @@ class DCEOConfig(Section):
     option_gamma: Annotated[float, unit(low_open=True)]
     option_epsilon: Annotated[float, unit()]
     laplacian_every: Annotated[int, at_least(1)]
+    batching: Annotated[int, at_least(1)]
     trajectory_capacity: Annotated[int, at_least(2)]
     laplacian: LaplacianConfig
 
