@@ -14,9 +14,9 @@ TORCH = "torch==2.13.0"
 @nox.session
 def tests(session: nox.Session) -> None:
     """The default test suite on two workers (fast; long experiments live in benchmarks/), with
-    the SLURM launcher plugin so its config is composed for real."""
+    the SLURM and Ray launcher plugins so their configs are composed for real."""
     session.install(TORCH)
-    session.install("-e", ".[dev,slurm]")
+    session.install("-e", ".[dev,slurm,ray]")
     args = session.posargs or ["-n", "2"]
     session.run("pytest", *args, env={"OPENBLAS_NUM_THREADS": "1"})
 

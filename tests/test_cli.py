@@ -77,6 +77,14 @@ def test_bad_input_is_a_one_line_error_before_any_work(run_lash, tmp_path, overr
     assert not (tmp_path / "run" / "dag").exists()
 
 
+@pytest.mark.parametrize("command", ["solve", "baseline"])
+def test_a_discover_preset_given_to_a_task_command_names_the_task_preset(run_lash, command):
+    out = run_lash(command, "experiment=paper_doorkey")
+    assert out.returncode == 2
+    lines = [line for line in out.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and "experiment=doorkey16_short" in lines[0], out.stderr
+
+
 def _tags(run: Path) -> set[str]:
     events = EventAccumulator(str(run / "tensorboard"))
     events.Reload()

@@ -54,9 +54,17 @@ def test_discover_config_composes_and_validates(env, laplacian, explorer):
     assert dcfg.explorer.name == explorer
 
 
+def discover_only(preset: str) -> bool:
+    """A preset that sets discover's skill learner or explorer (solve and baseline refuse it)."""
+    text = (config_dir() / "experiment" / f"{preset}.yaml").read_text()
+    return "# discover preset; tasks:" in text
+
+
 @pytest.mark.parametrize("preset", [None, *options("experiment")])
 @pytest.mark.parametrize("command", COMMANDS[:3])
 def test_every_command_and_preset_validates(command, preset):
+    if preset and command != "discover" and discover_only(preset):
+        pytest.skip("a discover preset; test_cli checks the refusal")
     extra = [f"experiment={preset}"] if preset else []
     choices = options("baseline") if command == "baseline" else [None]
     for choice in choices:
@@ -118,14 +126,15 @@ def test_readme_presets_are_the_shipped_ones():
     rows = readme_tables()["preset"]
     assert sorted(literal(r[0]) for r in rows) == options("experiment")
     for row in rows:
-        cfg = composed("solve", [f"experiment={literal(row[0])}"])
+        preset = literal(row[0])
+        cfg = composed("discover" if discover_only(preset) else "solve", [f"experiment={preset}"])
         keys = ("env.name", "env.id", "env.size", "env.layout_seed", "env.max_steps", "env.task")
         for cell, key in zip(row[1:9], (*keys, "env.obs", "budget"), strict=True):
             assert literal(cell) == OmegaConf.select(cfg, key), (row[0], key)
 
 
 def test_launcher_configs_exist():
-    assert {"joblib", "slurm"} <= set(options("hydra/launcher"))
+    assert {"joblib", "slurm", "ray_cluster"} <= set(options("hydra/launcher"))
 
 
 def test_slurm_launcher_composes_with_the_plugin():
@@ -133,3 +142,14 @@ def test_slurm_launcher_composes_with_the_plugin():
     launcher = cfg.hydra.launcher
     assert launcher._target_.endswith("SlurmLauncher")
     assert launcher.cpus_per_task == 1 and launcher.timeout_min >= 10
+
+
+def test_ray_launcher_composes_with_the_plugin():
+    pytest.importorskip("hydra_plugins.hydra_ray_launcher")  # the ray extra; nox installs it
+    cfg = composed("discover", ["hydra/launcher=ray_cluster"], hydra=True)
+    launcher = cfg.hydra.launcher
+    assert launcher._target_.endswith("RayLauncher")
+    assert launcher.ray.init.address == "auto" and launcher.ray.remote.num_cpus == 1
+    # the plugin's 75 MB default is refused by ray when joining a running cluster
+    assert "object_store_memory" in launcher.ray.init
+    assert launcher.ray.init.object_store_memory is None

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import re
 import sys
 from collections.abc import Sequence
 
@@ -54,6 +55,27 @@ def group_choice_error(overrides: Sequence[str]) -> str | None:
             choice = choice.strip()
             if choice and choice not in options:
                 return f"{key}={choice} is unknown: allowed {key} values are {', '.join(options)}"
+    return None
+
+
+def preset_command_error(command: str, overrides: Sequence[str]) -> str | None:
+    """A one-line error for a discover-only preset (one that sets the skill learner or the
+    explorer, keys solve and baseline do not have) given to another command; the preset names
+    its task preset in a ``# discover preset; tasks: <name>`` line."""
+    if command == "discover":
+        return None
+    for item in overrides:
+        key, _, value = item.lstrip("+~").partition("=")
+        path = config_dir() / "experiment" / f"{value}.yaml"
+        if key != "experiment" or not path.is_file():
+            continue
+        found = re.search(r"^# discover preset; tasks: (\S+)", path.read_text(), re.M)
+        if found:
+            dag = f" with dag=<a {value} DAG>" if command == "solve" else ""
+            return (
+                f"experiment={value} is a discover preset; {command} takes "
+                f"experiment={found[1]} (the same MDP and task){dag}"
+            )
     return None
 
 
@@ -170,7 +192,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         return 2
     rest = args[1:]
-    error = group_choice_error(rest) or unknown_key_error(name, rest)
+    error = (
+        group_choice_error(rest)
+        or preset_command_error(name, rest)
+        or unknown_key_error(name, rest)
+    )
     if error is None and not any(a.startswith(("--cfg", "--help", "-h", "--info")) for a in rest):
         error = output_dir_error(rest)
     if error:
