@@ -226,6 +226,7 @@ def test_evaluate_draws_every_figure_for_a_tiny_discover_and_solve(run_lash, tmp
     expected = {
         f"{env}_curves.png",
         f"{env}_success_steps.png",
+        f"{env}_front.png",
         f"{env}_lash_2_level_visitation.png",
         f"{env}_dqn_visitation.png",
         "doorkey6_0_seed0_random_walks.png",

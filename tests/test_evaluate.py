@@ -166,3 +166,29 @@ def test_equal_total_runs_share_a_row_whatever_their_dags_discovery_steps(tmp_pa
     assert (total["runs"], total["budget"], total["budget_max"]) == (2, 166_010, 166_031)
     assert rows["DQN"]["runs"] == 1 and rows["DQN"]["budget"] == 1000
     assert "| 166,010–166,031 |" in to_markdown(list(rows.values()), [])
+
+
+def test_the_front_splits_a_method_by_its_dags_discovery_steps():
+    from lash_cli.report.evaluate import by_discovery
+    from lash_cli.report.plots import success_by_total_figure
+
+    def run(pretrain, total):
+        return {
+            "success": total is not None,
+            "first_success_step_total": total,
+            "pretrain_env_steps": pretrain,
+            "budget": 1000,
+        }
+
+    groups = {
+        "LaSH 3-level": [run(41_000, 41_100), run(41_000, None), run(165_000, 165_050)],
+        "DQN": [run(0, 900), run(0, None)],
+    }
+    split = by_discovery(groups)
+    assert sorted(split) == ["DQN", "LaSH 3-level, 165k discovery", "LaSH 3-level, 41k discovery"]
+    assert len(split["LaSH 3-level, 41k discovery"]) == 2
+    fig = success_by_total_figure(split, "doorkey-16")
+    curves = {line.get_label(): line for line in fig.axes[0].get_lines()}
+    dqn = curves["DQN (2)"]
+    # half of DQN's runs succeed at 900 steps, and the curve stops at its budget
+    assert list(dqn.get_xdata()) == [1, 900, 1000] and list(dqn.get_ydata()) == [0, 0.5, 0.5]

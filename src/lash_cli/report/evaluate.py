@@ -82,6 +82,19 @@ def evaluate(cfg: EvaluateConfig, out: Path, console: Console) -> dict[str, Any]
     return result
 
 
+def by_discovery(groups: dict[str, list[dict[str, Any]]]) -> dict[str, list[dict[str, Any]]]:
+    """Each method's runs split by how many discovery steps their DAG took (the discovery-budget
+    front: DAGs of one method label but other explore_steps, skills.steps or levels)."""
+    out: dict[str, list[dict[str, Any]]] = {}
+    for label, runs in groups.items():
+        steps = {round(m.get("pretrain_env_steps") or 0, -3) for m in runs}
+        for m in runs:
+            key = round(m.get("pretrain_env_steps") or 0, -3)
+            name = f"{label}, {key / 1000:,.0f}k discovery" if len(steps) > 1 else label
+            out.setdefault(name, []).append(m)
+    return out
+
+
 def draw_figures(
     cfg: EvaluateConfig, records: list[RunRecord], out: Path, console: Console
 ) -> list[Path]:
@@ -110,6 +123,7 @@ def draw_figures(
         metrics = {m: [r.metrics for r in runs] for m, runs in groups.items()}
         save(plots.curves_figure(metrics, env), f"{slug(env)}_curves")
         save(plots.success_steps_figure(metrics, env), f"{slug(env)}_success_steps")
+        save(plots.success_by_total_figure(by_discovery(metrics), env), f"{slug(env)}_front")
         for method, runs in groups.items():
             save(
                 plots.policy_visitation_figure(runs, env, method),

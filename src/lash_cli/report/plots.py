@@ -302,6 +302,30 @@ def success_steps_figure(groups: Mapping[str, Sequence[Mapping[str, Any]]], env:
     return fig
 
 
+def success_by_total_figure(groups: Mapping[str, Sequence[Mapping[str, Any]]], env: str) -> Figure:
+    """The equal-total-budget comparison at every budget: the share of a group's runs whose first
+    success came within T env steps, discovery included, against T. Each curve stops where its
+    shortest run's steps (discovery + task budget) end: beyond, success is not known."""
+    fig, ax = plt.subplots(figsize=(6.4, 4))
+    for label, runs in groups.items():
+        totals = np.sort(
+            [m["first_success_step_total"] for m in runs if m["success"]], kind="stable"
+        )
+        end = min(m["budget"] + m["pretrain_env_steps"] for m in runs)
+        start = min(m["pretrain_env_steps"] for m in runs)
+        xs = np.concatenate([[max(start, 1)], totals[totals <= end], [end]])
+        ys = np.concatenate([[0], np.arange(1, (totals <= end).sum() + 1), [(totals <= end).sum()]])
+        ax.step(xs, ys / len(runs), where="post", label=f"{label} ({len(runs)})")
+    ax.set_xscale("log")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel("total env steps T (discovery + task)")
+    ax.set_ylabel("share of runs with a success within T")
+    ax.set_title(env, fontsize=10)
+    ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    return fig
+
+
 def policy_visitation_figure(runs: Sequence[Any], env: str, method: str) -> Figure | None:
     """Visits of the final task policy (eval episodes), summed over the runs of one group."""
     paths = [r.path / "visitation.csv" for r in runs if (r.path / "visitation.csv").is_file()]
