@@ -24,6 +24,8 @@ JOBS=${JOBS:-$(nproc)}
 COMMON="progress=false"
 
 wanted() { [[ " $METHODS " == *" $1 "* ]]; }
+# a DAG per seed only when a method uses one (LaSH's rows, or a baseline at equal total steps)
+needs_dag() { [[ " $METHODS " == *" lash"* || " $METHODS " == *"_total "* ]]; }
 
 jobs() {
   # Each env's DAGs, then its tasks: a solve job of seed s starts long after DAG s is done.
@@ -33,7 +35,9 @@ jobs() {
   [[ $layout == preset ]] || { at="/layout$layout"; lay=" env.layout_seed=$layout"; }
   for env in $ENVS; do
     preset="experiment=$env$lay"; [[ $env == fourrooms ]] && preset="env=fourrooms$lay"
-    for s in $SEEDS; do echo "$ROOT/dags/$env$at/seed$s discover $preset seed=$s levels=3${DISCOVER:+ $DISCOVER}"; done
+    needs_dag && for s in $SEEDS; do
+      echo "$ROOT/dags/$env$at/seed$s discover $preset seed=$s levels=3${DISCOVER:+ $DISCOVER}"
+    done
     exps=$env; [[ $env == doorkey16_short ]] && exps="doorkey16_short doorkey16_goal"
     [[ $env == fourrooms ]] && exps=""
     for exp in $exps; do
@@ -57,6 +61,7 @@ jobs() {
     wanted lash && echo "$ROOT/fourrooms/lash/seed$s solve env=fourrooms seed=$s dag=$ROOT/dags/fourrooms/seed$s/dag budget=50000"
     wanted dqn && echo "$ROOT/fourrooms/dqn/seed$s baseline env=fourrooms seed=$s baseline=dqn budget=50000"
   done
+  return 0  # (the last test above may be false)
 }
 
 complete() { grep -qs '"status": "complete"' "$1/metrics.json"; }

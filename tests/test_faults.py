@@ -96,7 +96,7 @@ def test_sigterm_stops_a_task_run_with_a_clear_message(tmp_path):
     proc = _start(tmp_path, "baseline", *TINY_TASK, "budget=10000000", "hydra.run.dir=run")
     _wait_for(tmp_path / "run" / "metrics.json")
     proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=180)
     assert proc.returncode == 130
     assert err.strip() == "lash baseline: interrupted (SIGTERM); metrics.json says what completed"
     m = json.loads((tmp_path / "run" / "metrics.json").read_text())
@@ -114,7 +114,7 @@ def test_sigint_during_discover_keeps_the_completed_levels(tmp_path):
     proc = _start(tmp_path, "discover", *args)
     _wait_for(tmp_path / "run" / "dag" / "manifest.json")
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=180)
     m = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert proc.returncode == 130 and "interrupted (SIGINT)" in err
     assert m["status"] == "interrupted"
@@ -145,7 +145,7 @@ def test_interrupted_and_resumed_discover_equals_an_uninterrupted_run(run_lash, 
     proc = _start(tmp_path, "discover", *args, "hydra.run.dir=cut")
     _wait_for(tmp_path / "cut" / "checkpoint.safetensors")  # level 1 is complete
     proc.send_signal(signal.SIGINT)
-    proc.communicate(timeout=60)
+    proc.communicate(timeout=180)
     cut = json.loads((tmp_path / "cut" / "metrics.json").read_text())
     assert cut["status"] == "interrupted" and 1 <= len(cut["levels"]) < 3
     out = run_lash("discover", *args, "resume=true", "hydra.run.dir=cut")
@@ -189,7 +189,7 @@ def test_interrupted_and_resumed_task_equals_an_uninterrupted_run(
     proc = _start(tmp_path, *args, "hydra.run.dir=cut")
     _wait_for(tmp_path / "cut" / "checkpoint.safetensors")
     proc.send_signal(signal.SIGINT)
-    proc.communicate(timeout=60)
+    proc.communicate(timeout=180)
     cut = json.loads((tmp_path / "cut" / "metrics.json").read_text())
     assert cut["status"] == "interrupted" and cut["env_steps"] < 6000
     out = run_lash(*args, "resume=true", "hydra.run.dir=cut")

@@ -165,7 +165,6 @@ def run_task(cfg: TaskRunConfig, run: Run, config: Mapping[str, Any]) -> dict[st
             run.console.print(
                 f"resumed {run.root} at env step {walker.env_steps:,}", soft_wrap=True
             )
-    loop.write(status="running")  # after the resume check: a refused resume keeps the old file
     run.log_hparams(flatten_config(config))
 
     def so_far() -> dict[str, Any]:
@@ -173,6 +172,9 @@ def run_task(cfg: TaskRunConfig, run: Run, config: Mapping[str, Any]) -> dict[st
 
     loop.stage = "task phase"
     with loop.guard(so_far, label=f"{cfg.method} "):
+        # inside the guard: a signal just after metrics.json first appears is recorded in it;
+        # after the resume check: a refused resume keeps the old file
+        loop.write(status="running")
         train(cfg, run, loop, agent, walker, actions, progress, parts, so_far)
         train_seconds = time.time() - run.started
         run.log("charts/SPS", walker.env_steps / max(train_seconds, 1e-9), walker.env_steps)
