@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The solve/baseline benchmark of docs/RESULTS.md: a 3-level DAG per seed, then every method on
 # every benchmark task with 10 seeds and the preset's task budget (the same for all methods).
-# One job per run, JOBS at a time (default: the number of cores); a run whose metrics.json says
+# One job per run, JOBS at a time (default: the number of cores); a task run waits until its DAG's
+# discover run is complete (a DAG is saved level by level); a run whose metrics.json says
 # "complete" is skipped, so the script can be stopped and started again. Each finished run prints
 # how many are done and the remaining time at the mean run time so far.
 # Usage: benchmarks/task_table.sh            then: python benchmarks/task_table.py
@@ -69,6 +70,16 @@ complete() { grep -qs '"status": "complete"' "$1/metrics.json"; }
 run_one() {
   dir=$1; shift
   if complete "$dir"; then echo "skip $dir"; return 0; fi
+  for arg in "$@"; do  # a task run waits for its DAG's discover run to finish all its levels
+    [[ $arg == dag=* || $arg == equal_total=* ]] || continue
+    discover=$(dirname "${arg#*=}")
+    until complete "$discover"; do
+      if grep -qs '"status": "\(failed\|interrupted\)"' "$discover/metrics.json"; then
+        echo "FAILED $dir (its DAG $discover did not complete)"; return 0
+      fi
+      sleep 5
+    done
+  done
   rm -rf "$dir"
   start=$(date +%s)
   if lash "$@" $COMMON "hydra.run.dir=$dir" > "$dir.log" 2>&1; then
