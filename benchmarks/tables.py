@@ -39,30 +39,96 @@ BLOCK = re.compile(
 
 @dataclass(frozen=True)
 class Spec:
-    """One table: the records it is made of, the rows kept, and evaluate's options."""
+    """One table: the records it is made of, the rows kept, and evaluate's options.
+    ``variant`` names what a record's run varied that its record does not carry (a baseline's
+    setting, a discovery budget): a ``variant`` column, grouped by like a ``group_by`` key."""
 
     records: tuple[str, ...]
     keep: Callable[[dict[str, str]], bool] = lambda row: True
     pooled: bool = False
     group_by: tuple[str, ...] = field(default=())
+    variant: Callable[[str, dict[str, str]], str] | None = None  # (records file, row) → name
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        return (*self.group_by, "variant") if self.variant else self.group_by
 
 
-def seeds(*wanted: int) -> Callable[[dict[str, str]], bool]:
-    return lambda row: int(row["seed"]) in wanted
+# the discovery budgets of the front: explore_steps and skills.steps per level, and levels
+FRONT = {
+    "l1_x025": "1 level, 0.25× steps",
+    "l3_x025": "3 levels, 0.25× steps",
+    "l1_x1": "1 level, 1× steps",
+    "l3_x1": "3 levels, 1× steps (default)",
+}
 
 
 TABLES: dict[str, Spec] = {
     "doorkey16_frontier": Spec(("doorkey16_frontier.csv",)),
-    "doorkey16_purpose_ablation": Spec(
-        ("doorkey16_purpose_ablation.csv", "doorkey16_lash_defaults.csv"),
-        keep=lambda row: (
-            int(row["seed"]) in (0, 1) and row["method"] == "lash" and row["levels"] == "3"
-        ),
-    ),
     "doorkey16_grid_lash": Spec(("doorkey16_grid_lash.csv",)),
     "lavacrossing_s9n1": Spec(("presets_lavacrossing_s9n1.csv",)),
     "keycorridor_s3r3": Spec(("presets_keycorridor_s3r3.csv",)),
     "doorkey16_lash_defaults": Spec(("doorkey16_lash_defaults.csv",)),
+    # DoorKey-16 over layouts 0-4: layout 0's LaSH and frontier rows are the first seeds of
+    # their 10-seed records, so every layout has the same seeds
+    "doorkey16_layouts": Spec(
+        ("doorkey16_lash_defaults.csv", "doorkey16_frontier.csv", "doorkey16_layouts.csv"),
+        keep=lambda row: int(row["seed"]) < 4 and row["method"] != "lash_random_walk",
+        pooled=True,
+    ),
+    "doorkey16_layouts_each": Spec(
+        ("doorkey16_lash_defaults.csv", "doorkey16_frontier.csv", "doorkey16_layouts.csv"),
+        keep=lambda row: (
+            int(row["seed"]) < 4
+            and row["method"] in ("lash", "frontier", "random")
+            and row["levels"] in ("3", "0", "")
+        ),
+        pooled=True,
+        group_by=("env.layout_seed",),
+    ),
+    "dceo_batching": Spec(
+        ("dceo_batching1.csv", "doorkey16_layouts.csv"),
+        keep=lambda row: (
+            row["method"] == "dceo" and row["layout_seed"] == "0" and row["task"] == "open_door"
+        ),
+        variant=lambda name, row: (
+            "batching=1, 2×256 encoder"
+            if name == "dceo_batching1.csv"
+            else "batching=4, 2×128 (default)"
+        ),
+    ),
+    "paper_doorkey": Spec(
+        ("paper_doorkey.csv", "doorkey16_lash_defaults.csv", "doorkey16_layouts.csv"),
+        keep=lambda row: (
+            int(row["seed"]) < 2
+            and row["layout_seed"] == "0"
+            and row["method"] in ("lash", "lash_l1", "dceo", "random", "dqn")
+        ),
+        variant=lambda name, row: (
+            "paper protocol"
+            if name == "paper_doorkey.csv"
+            else "defaults"
+            if row["method"].startswith("lash")
+            else ""
+        ),
+    ),
+    "doorkey16_front": Spec(
+        ("doorkey16_front.csv", "doorkey16_layouts.csv", "doorkey16_frontier.csv"),
+        keep=lambda row: int(row["seed"]) < 2 and row["layout_seed"] == "0",
+        variant=lambda name, row: (
+            FRONT.get(row["path"].split("/")[0], "") if name == "doorkey16_front.csv" else ""
+        ),
+    ),
+    "doorkey16_purpose_layouts": Spec(
+        (
+            "doorkey16_purpose_ablation_layouts.csv",
+            "doorkey16_purpose_ablation.csv",
+            "doorkey16_layouts.csv",
+            "doorkey16_lash_defaults.csv",
+        ),
+        keep=lambda row: int(row["seed"]) < 2 and row["method"] == "lash" and row["levels"] == "3",
+        pooled=True,
+    ),
 }
 
 
@@ -100,16 +166,21 @@ def metrics(row: dict[str, str]) -> dict[str, Any]:
 def read(spec: Spec) -> list[RunRecord]:
     records = []
     for name in spec.records:
+        if not (RECORDS / name).is_file():
+            sys.exit(f"{RECORDS / name} is missing: write it with benchmarks/records.py <runs>")
         with (RECORDS / name).open() as f:
             for row in csv.DictReader(f):
                 if spec.keep(row):
-                    records.append(RunRecord(Path(name) / row["path"], metrics(row)))
+                    m = metrics(row)
+                    if spec.variant:
+                        m["variant"] = spec.variant(name, row)
+                    records.append(RunRecord(Path(name) / row["path"], m))
     return records
 
 
 def summarize_spec(spec: Spec) -> list[dict[str, Any]]:
     """The table's rows, as `lash evaluate` makes them (defaults: bootstrap seed 0)."""
-    rows = tab.summarize(read(spec), spec.group_by, pooled=spec.pooled)
+    rows = tab.summarize(read(spec), spec.columns, pooled=spec.pooled)
     return tab.sort_rows(rows, "env")
 
 
@@ -118,10 +189,10 @@ def render(spec: Spec) -> str:
     lines: list[str] = []
     for env in dict.fromkeys(r["env"] for r in rows):
         part = [r for r in rows if r["env"] == env]
-        h = tab.headers(spec.group_by)
+        h = tab.headers(spec.columns)
         lines += [f"#### {env} (task budget {part[0]['budget']:,} env steps)", ""]
         lines += ["| " + " | ".join(h) + " |", "|" + "---|" * len(h)]
-        lines += ["| " + " | ".join(c) + " |" for c in tab.display_rows(part, spec.group_by)]
+        lines += ["| " + " | ".join(c) + " |" for c in tab.display_rows(part, spec.columns)]
         lines.append("")
     return "\n".join(lines)
 
