@@ -119,6 +119,11 @@ TABLES: dict[str, Spec] = {
             FRONT.get(row["path"].split("/")[0], "") if name == "doorkey16_front.csv" else ""
         ),
     ),
+    "doorkey16_hierarchy_layouts": Spec(
+        ("doorkey16_hierarchy_layouts.csv", "doorkey16_lash_defaults.csv", "doorkey16_layouts.csv"),
+        keep=lambda row: int(row["seed"]) < 2 and row["method"] == "lash" and row["levels"] == "3",
+        pooled=True,
+    ),
     "doorkey16_purpose_layouts": Spec(
         (
             "doorkey16_purpose_ablation_layouts.csv",
