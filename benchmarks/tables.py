@@ -19,7 +19,7 @@ import difflib
 import re
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -46,7 +46,7 @@ class Spec:
     records: tuple[str, ...]
     keep: Callable[[dict[str, str]], bool] = lambda row: True
     pooled: bool = False
-    group_by: tuple[str, ...] = field(default=())
+    group_by: tuple[str, ...] = ()
     variant: Callable[[str, dict[str, str]], str] | None = None  # (records file, row) → name
 
     @property

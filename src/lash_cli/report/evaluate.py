@@ -87,10 +87,9 @@ def by_discovery(groups: dict[str, list[dict[str, Any]]]) -> dict[str, list[dict
     front: DAGs of one method label but other explore_steps, skills.steps or levels)."""
     out: dict[str, list[dict[str, Any]]] = {}
     for label, runs in groups.items():
-        steps = {round(m.get("pretrain_env_steps") or 0, -3) for m in runs}
-        for m in runs:
-            key = round(m.get("pretrain_env_steps") or 0, -3)
-            name = f"{label}, {key / 1000:,.0f}k discovery" if len(steps) > 1 else label
+        keys = [round(m.get("pretrain_env_steps") or 0, -3) for m in runs]
+        for m, key in zip(runs, keys, strict=True):
+            name = f"{label}, {key / 1000:,.0f}k discovery" if len(set(keys)) > 1 else label
             out.setdefault(name, []).append(m)
     return out
 

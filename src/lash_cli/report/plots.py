@@ -308,13 +308,12 @@ def success_by_total_figure(groups: Mapping[str, Sequence[Mapping[str, Any]]], e
     shortest run's steps (discovery + task budget) end: beyond, success is not known."""
     fig, ax = plt.subplots(figsize=(6.4, 4))
     for label, runs in groups.items():
-        totals = np.sort(
-            [m["first_success_step_total"] for m in runs if m["success"]], kind="stable"
-        )
         end = min(m["budget"] + m["pretrain_env_steps"] for m in runs)
         start = min(m["pretrain_env_steps"] for m in runs)
-        xs = np.concatenate([[max(start, 1)], totals[totals <= end], [end]])
-        ys = np.concatenate([[0], np.arange(1, (totals <= end).sum() + 1), [(totals <= end).sum()]])
+        totals = np.sort([m["first_success_step_total"] for m in runs if m["success"]])
+        reached = totals[totals <= end]
+        xs = np.concatenate([[max(start, 1)], reached, [end]])
+        ys = np.concatenate([[0], np.arange(1, len(reached) + 1), [len(reached)]])
         ax.step(xs, ys / len(runs), where="post", label=f"{label} ({len(runs)})")
     ax.set_xscale("log")
     ax.set_ylim(-0.02, 1.02)
