@@ -1,9 +1,10 @@
-"""docs/RESULTS.md's success tables, rebuilt from the committed per-run records.
+"""docs/RESULTS.md's tables, rebuilt from committed data.
 
 Each table is a block of docs/RESULTS.md between ``<!-- tables.py: NAME -->`` and
-``<!-- end: NAME -->``, made from the CSV records of benchmarks/results/records/
-(`benchmarks/records.py` writes them from run folders) by `lash evaluate`'s own table code, so
-a block is what `lash evaluate` prints for those runs.
+``<!-- end: NAME -->``. A success table is made from the CSV records of
+benchmarks/results/records/ (`benchmarks/records.py` writes them from run folders) by `lash
+evaluate`'s own table code, so a block is what `lash evaluate` prints for those runs; a speed,
+memory, coverage or Laplacian table from its benchmark's JSON (`bench_tables.py`).
 
     python benchmarks/tables.py            # print every table
     python benchmarks/tables.py --check    # exit 1 if a block of docs/RESULTS.md differs
@@ -16,6 +17,7 @@ import argparse
 import ast
 import csv
 import difflib
+import json
 import re
 import sys
 from collections.abc import Callable
@@ -23,10 +25,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from omegaconf import OmegaConf
+
 from lash_cli.report import table as tab
 from lash_cli.report.collect import RunRecord
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_tables import BENCH_TABLES  # noqa: E402
 from records import RESULT_FIELDS  # noqa: E402  (the writer of the records read here)
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -202,6 +207,29 @@ def render(spec: Spec) -> str:
     return "\n".join(lines)
 
 
+def random_walk_presets() -> str:
+    """Per preset: the random walk's seeds and median (benchmarks/random_walk.py's JSON) beside
+    the frontier explorer's, from its records through `lash evaluate`'s table."""
+    frontier = {r["env"].split(" ")[0]: r for r in summarize_spec(Spec(("presets_frontier.csv",)))}
+    lines = [
+        "| preset | random walk: seeds that succeed | median first success (task steps) "
+        "| frontier explorer: seeds | median first success [95% CI] |",
+        "|---|---|---|---|---|",
+    ]
+    for r in json.loads((ROOT / "benchmarks" / "results" / "random_walk.json").read_text())["rows"]:
+        env_id = OmegaConf.load(ROOT / "conf" / "experiment" / f"{r['preset']}.yaml").env.get("id")
+        walk = f"{round(r['success_share'] * r['seeds'])}/{r['seeds']}"
+        cells = [f"`{r['preset']}`", walk, f"{r['median_first_success']:,.0f}"]
+        f = frontier.get(env_id)
+        if f is None:
+            cells += ["not run", ""]
+        else:
+            median = tab.display_rows([f], ())[0][tab.headers(()).index("median steps [95% CI]")]
+            cells += [f"{f['successes']}/{f['runs']}", median]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def blocks(doc: str) -> dict[str, str]:
     return {m["name"]: m["body"] for m in BLOCK.finditer(doc)}
 
@@ -214,6 +242,8 @@ def main() -> int:
     p.add_argument("--doc", type=Path, default=DOC)
     args = p.parse_args()
     tables = {name: render(spec) for name, spec in TABLES.items()}
+    tables.update({name: make() for name, make in BENCH_TABLES.items()})
+    tables["random_walk_presets"] = random_walk_presets()
     if not (args.check or args.write):
         for name, text in tables.items():
             print(f"<!-- tables.py: {name} -->\n{text}<!-- end: {name} -->\n")

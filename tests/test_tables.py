@@ -3,9 +3,12 @@ record gives the same table row as the run folder it was written from."""
 
 import csv
 import importlib.util
+import json
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 from lash_cli.report.collect import collect
 from lash_cli.report.table import summarize
@@ -87,3 +90,19 @@ def test_a_record_gives_the_row_of_its_run_folder(tmp_path):
         "LaSH 3-level, random purposes",
     ]
     assert sorted(from_records, key=key) == sorted(from_runs, key=key)
+
+
+def test_a_benchmark_table_follows_its_json(tmp_path):
+    bench = load("bench_tables")
+    results = ROOT / "benchmarks" / "results"
+    data = json.loads((results / "env_speed.json").read_text())
+    before = bench.env_speed()
+    data["rows"][0]["sps"] = 1234.4
+    (tmp_path / "env_speed.json").write_text(json.dumps(data))
+    bench.RESULTS = tmp_path
+    after = bench.env_speed()
+    assert after != before
+    assert f"| {data['rows'][0]['id']} | 1,234 |" in after
+    (tmp_path / "env_speed.json").unlink()
+    with pytest.raises(SystemExit, match="env_speed.json is missing"):
+        bench.env_speed()

@@ -1,0 +1,248 @@
+"""docs/RESULTS.md's speed, memory, coverage and Laplacian tables, from the committed benchmark
+JSON of benchmarks/results/ (each written by the benchmark script the doc names beside it).
+
+`benchmarks/tables.py` renders these next to the success tables and checks them the same way;
+each function here reads its JSON files and returns the block's markdown."""
+
+from __future__ import annotations
+
+import json
+import statistics
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def _load(name: str) -> Any:
+    path = RESULTS / name
+    if not path.is_file():
+        raise SystemExit(f"{path} is missing: rerun the benchmark that writes it")
+    return json.loads(path.read_text())
+
+
+def _table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def _int(x: float) -> str:
+    return f"{round(x):,}"
+
+
+def _mib(x: float) -> str:
+    return f"{round(x):,} MiB"
+
+
+def _spread(values: list[float]) -> str:
+    """A walk metric over seeds: mean [min, max]."""
+    mean = f"{statistics.fmean(values):.1f}".removesuffix(".0")
+    return f"{mean} [{min(values)}, {max(values)}]"
+
+
+def env_speed() -> str:
+    """benchmarks/env_speed.py: steps/s per observation and MiniGrid's own step."""
+    columns = {
+        "lash obs=compact": "compact",
+        "lash obs=grid": "grid",
+        "lash obs=egocentric": "egocentric",
+        "lash obs=pixels": "pixels",
+        "MiniGrid step": "MiniGrid's own `step`",
+        "MiniGrid step + get_frame": "`step` + `get_frame`",
+    }
+    worlds: dict[str, dict[str, float]] = {}
+    for row in _load("env_speed.json")["rows"]:
+        worlds.setdefault(row["id"], {})[columns[row["what"]]] = row["sps"]
+    rows = [
+        [w if w.startswith("MiniGrid-") else f"`{w}`"]
+        + [_int(sps[c]) if c in sps else "" for c in columns.values()]
+        for w, sps in worlds.items()
+    ]
+    return _table(["world", *columns.values()], rows)
+
+
+def laplacian_obs() -> str:
+    """benchmarks/laplacian_quality.py --obs ...: FourRooms' overlaps from each observation."""
+    by_obs: dict[str, list[dict[str, Any]]] = {}
+    for r in _load("laplacian_quality_obs.json")["results"]:
+        by_obs.setdefault(r["obs"], []).append(r)
+    rows = []
+    for obs, runs in by_obs.items():
+        runs = sorted(runs, key=lambda r: r["seed"])
+        rows.append(
+            [
+                f"`{obs}`",
+                ", ".join(f"{r['quality']['overlap_4']:.3f}" for r in runs),
+                ", ".join(f"{r['quality']['overlap_8']:.3f}" for r in runs),
+                _int(1000 * statistics.median(r["stats"]["seconds_per_step"] for r in runs)),
+            ]
+        )
+    seeds = ", ".join(str(r["seed"]) for r in sorted(runs, key=lambda r: r["seed"]))
+    header = ["`env.obs`", f"overlap, first 4 (seeds {seeds})", "overlap, first 8"]
+    return _table([*header, "ms per step"], rows)
+
+
+PRESETS = (
+    "lavacrossing_s9n1",
+    "keycorridor_s3r3",
+    "multiroom_n4s5",
+    "doorkey16_grid",
+    "unlockpickup",
+    "obstructedmaze_1dl",
+)
+
+
+def discover_presets() -> str:
+    """benchmarks/run_cost.py discover experiment=<preset> levels=3, per preset."""
+    rows = []
+    for preset in PRESETS:
+        d = _load(f"cost_discover_{preset}.json")
+        levels = "; ".join(
+            " / ".join(_int(lv[k]) for k in ("explore", "laplacian", "skills"))
+            for lv in d["levels"]
+        )
+        rows.append(
+            [
+                f"`{preset}`",
+                f"{d['wall_seconds'] / 60:.1f} min",
+                _mib(d["peak_rss_mib"]),
+                "yes" if d["ground_truth"] else "no",
+                levels,
+            ]
+        )
+    header = ["preset", "wall time", "peak RSS", "ground truth"]
+    return _table([*header, "per level: explore / Laplacian / skills (s)"], rows)
+
+
+def discover_cost() -> str:
+    """benchmarks/run_cost.py discover ... on the idle machine, FourRooms and DoorKey-16."""
+    rows = []
+    for name in ("cost_discover_fourrooms19.json", "cost_discover_doorkey16.json"):
+        d = _load(name)
+        per = "; ".join(
+            " / ".join(f"{lv[k]:.1f}" for k in ("explore", "laplacian", "skills"))
+            for lv in d["levels"]
+        )
+        run = "`discover " + " ".join(d["overrides"]) + "`"
+        rows.append([run, f"{d['wall_seconds']:.1f} s", _mib(d["peak_rss_mib"]), per])
+    return _table(["run", "wall", "peak RSS", "per level: explore / Laplacian / skills (s)"], rows)
+
+
+SHARES = ("env", "learning", "acting", "report", "replay", "rest")
+
+
+def _run_name(args: list[str], preset: list[str]) -> str:
+    """A throughput run by the arguments it had beyond its preset and budget."""
+    kept = [a for a in args if a not in preset and not a.startswith(("budget=", "dag="))]
+    return " ".join(a for a in kept if a != "baseline")
+
+
+def throughput() -> str:
+    """benchmarks/throughput.py: env steps/s, wall, memory and the profile's shares."""
+    d = _load("throughput.json")
+    rows = []
+    for r in d["runs"]:
+        shares = [f"{round(100 * r['shares'][k])} %" for k in SHARES]
+        rows.append(
+            [
+                _run_name(r["args"], d["preset"]),
+                _int(r["sps"]),
+                f"{r['wall_seconds']:.1f} s",
+                _mib(r["peak_rss_mib"]),
+                *shares,
+            ]
+        )
+    header = [
+        f"command ({d['budget'] // 1000}k-step task budget)",
+        "env steps/s (discover: of its explore and skill phases)",
+        "wall",
+        "peak RSS",
+        *SHARES,
+    ]
+    phases = next(r["phase_seconds"] for r in d["runs"] if r["command"] == "discover")
+    line = ", ".join(f"{k} {v:.1f} s" for k, v in phases.items())
+    return _table(header, rows) + f"\nDiscover's phases, all 3 levels: {line}.\n"
+
+
+def dceo_speed() -> str:
+    """benchmarks/throughput.py --commands dqn dceo --budget 100000: DCEO now and before."""
+    rows = []
+    for name in ("throughput_dceo.json", "throughput_dceo_batching1.json"):
+        d = _load(name)
+        for r in d["runs"]:
+            rows.append(
+                [
+                    "`" + _run_name(r["args"], d["preset"][:1]) + "`",
+                    _int(r["sps"]),
+                    f"{r['wall_seconds']:.1f} s",
+                    _mib(r["peak_rss_mib"]),
+                ]
+            )
+    return _table(["run", "env steps/s", "wall", "peak RSS"], rows)
+
+
+def sb3_dqn() -> str:
+    """benchmarks/sb3_dqn.py: lash's DQN against SB3's at identical settings."""
+
+    def first(x: int | None) -> str:
+        return "–" if x is None else _int(x)
+
+    rows = [
+        [
+            str(r["seed"]),
+            _int(r["lash"]["sps"]),
+            _int(r["sb3"]["sps"]),
+            f"{r['lash']['sps'] / r['sb3']['sps']:.2f}×",
+            first(r["lash"]["first_success_step"]),
+            first(r["sb3"]["first_success_step"]),
+        ]
+        for r in _load("sb3_dqn.json")["runs"]
+    ]
+    header = ["seed", "lash env steps/s", "SB3 env steps/s", "ratio"]
+    return _table([*header, "lash first success", "SB3 first success"], rows)
+
+
+def visitation_doorkey16() -> str:
+    """benchmarks/visitation.py on DoorKey-16: coverage of every walker, mean [min, max]."""
+    results = _load("visitation.json")["results"]
+    rows = [
+        [
+            walker,
+            _spread([r["states_covered"] for r in runs]),
+            _spread([r["episodes_has_key"] for r in runs]),
+            _spread([r["episodes_door_open"] for r in runs]),
+        ]
+        for walker, runs in results.items()
+    ]
+    header = ["walker", "states covered", "episodes with key", "episodes with door open"]
+    return _table(header, rows)
+
+
+def visitation_lavacrossing() -> str:
+    """benchmarks/visitation.py on LavaCrossing, before and after terminal states absorb."""
+    before = _load("visitation_lavacrossing_before_terminal_fix.json")["results"]
+    after = _load("visitation_lavacrossing.json")["results"]
+    rows = []
+    for walker, runs in after.items():
+        cells = [walker]
+        for part in (before[walker], runs):
+            cells.append(_spread([r["states_covered"] for r in part]))
+            cells.append(_int(statistics.fmean(r["episodes"] for r in part)))
+        rows.append(cells)
+    header = ["walker", "states covered, before", "episodes, before", "states covered"]
+    return _table([*header, "episodes"], rows)
+
+
+BENCH_TABLES: dict[str, Callable[[], str]] = {
+    "env_speed": env_speed,
+    "laplacian_obs": laplacian_obs,
+    "discover_presets": discover_presets,
+    "discover_cost": discover_cost,
+    "throughput": throughput,
+    "dceo_speed": dceo_speed,
+    "sb3_dqn": sb3_dqn,
+    "visitation_doorkey16": visitation_doorkey16,
+    "visitation_lavacrossing": visitation_lavacrossing,
+}
