@@ -204,9 +204,9 @@ def sb3_dqn() -> str:
     return _table([*header, "lash first success", "SB3 first success"], rows)
 
 
-def visitation_doorkey16() -> str:
+def visitation(name: str) -> str:
     """benchmarks/visitation.py on DoorKey-16: coverage of every walker, mean [min, max]."""
-    results = _load("visitation.json")["results"]
+    results = _load(name)["results"]
     rows = [
         [
             walker,
@@ -243,6 +243,7 @@ BENCH_TABLES: dict[str, Callable[[], str]] = {
     "throughput": throughput,
     "dceo_speed": dceo_speed,
     "sb3_dqn": sb3_dqn,
-    "visitation_doorkey16": visitation_doorkey16,
+    "visitation_doorkey16": lambda: visitation("visitation.json"),
+    "visitation_latent_30k": lambda: visitation("visitation_latent_30k.json"),
     "visitation_lavacrossing": visitation_lavacrossing,
 }

@@ -3,7 +3,7 @@
 Loads the DAG of a `lash discover` run (e.g. DoorKey-16x16 with 100-step episodes) and walks the
 same number of primitive steps over primitives alone (uniform random walk, novelty, frontier)
 and over the whole DAG (the greedy explorer of Alg. 2, a uniform random choice, novelty,
-frontier), for several seeds.
+frontier, latent), for several seeds.
 Reports states covered and, on DoorKey, in how many episodes the key was picked up and the door
 opened.
 
@@ -21,7 +21,9 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from lash_cli.config.discover import ExplorerConfig
 from lash_cli.config.env import EnvConfig
+from lash_cli.core.decisions import chain
 from lash_cli.envs import make_env
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
@@ -29,10 +31,12 @@ from lash_cli.skills.explore import (
     Explorer,
     FrontierExplorer,
     GreedyExplorer,
+    LatentExplorer,
     NoveltyExplorer,
     RandomExplorer,
     coverage,
     explore,
+    make_explorer,
 )
 from lash_cli.skills.model import OutcomeModel
 from lash_cli.skills.storage import load_dag
@@ -48,8 +52,9 @@ def walk(
     """One walk; the explorer reads a fresh outcome model that hears every decision."""
     model = OutcomeModel(dag.spec)
     env = make_env(env_cfg, reward_free=True, seed=seed)
-    walker = Walker(env, dag, max_node_steps=1000, on_decision=model.record)
     explorer = make(model)
+    hears = explorer.record if isinstance(explorer, LatentExplorer) else None
+    walker = Walker(env, dag, max_node_steps=1000, on_decision=chain(model.record, hears))
     explore(walker, explorer, steps, np.random.default_rng(seed))
     return coverage(walker)
 
@@ -60,6 +65,7 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=100_000, help="primitive steps per walk")
     p.add_argument("--seeds", type=int, default=5)
     p.add_argument("--out", type=Path, default=Path("benchmarks/results/visitation.json"))
+    p.add_argument("--only", nargs="+", help="walkers whose name contains one of these words")
     args = p.parse_args()
 
     dag = load_dag(args.run / "dag")
@@ -67,6 +73,7 @@ def main() -> None:
     env_cfg = EnvConfig.from_spec(spec)
     primitives = SkillDAG(dag.env_spec, dag.primitive_names, dag.state_fields, dag.spec)
     n = dag.n_levels
+    latent = ExplorerConfig.of("latent")
     walkers: dict[str, tuple[SkillDAG, Callable[[OutcomeModel], Explorer]]] = {
         "random walk (primitives)": (primitives, lambda m: RandomExplorer()),
         "novelty (primitives)": (primitives, NoveltyExplorer),
@@ -75,7 +82,10 @@ def main() -> None:
         f"random over {n}-level DAG": (dag, lambda m: RandomExplorer()),
         f"novelty over {n}-level DAG": (dag, NoveltyExplorer),
         f"frontier over {n}-level DAG": (dag, FrontierExplorer),
+        f"latent over {n}-level DAG": (dag, lambda m: make_explorer(latent, m)),
     }
+    if args.only:
+        walkers = {k: v for k, v in walkers.items() if any(w in k for w in args.only)}
     results: dict[str, list[dict]] = {}
     for name, (d, make) in walkers.items():
         results[name] = [walk(d, env_cfg, make, args.steps, seed) for seed in range(args.seeds)]

@@ -27,7 +27,7 @@ def test_unknown_command_is_one_line(run_lash):
 
 def test_command_help_and_cfg_job(run_lash):
     helped = run_lash("discover", "--help")
-    assert helped.returncode == 0 and "explorer: frontier, greedy, novelty, random" in helped.stdout
+    assert helped.returncode == 0 and "explorer: frontier, greedy, latent, novelty, random" in helped.stdout
     cfg = run_lash("discover", "--cfg", "job", "levels=5")
     assert cfg.returncode == 0 and "levels: 5" in cfg.stdout
 
@@ -54,6 +54,8 @@ def test_shell_completion_sees_through_the_subcommand(tmp_path):
         (["laplacian.d=3", "skills_per_level=5"], "skills_per_level=5"),
         (["env=nowhere"], "env=nowhere"),
         (["explorer=lazy"], "explorer=lazy"),
+        (["explorer=latent", "explorer.dims=8"], "explorer.dims=8 is invalid: must be in 1..7"),
+        (["explorer=latent", "explorer.cell=0"], "explorer.cell=0"),
         (["env=doorkey", "env.size=3"], "env.size=3"),
         (["env.size=12"], "env.size=12"),
         (["laplacian.objective=pca"], "laplacian.objective"),

@@ -136,10 +136,12 @@ def _weights(folder):
     return [(lv["encoder"]["sha256"], [n["sha256"] for n in lv["networks"]]) for lv in m["levels"]]
 
 
-def test_interrupted_and_resumed_discover_equals_an_uninterrupted_run(run_lash, tmp_path):
+@pytest.mark.parametrize("explorer", ["frontier", "latent"])
+def test_interrupted_and_resumed_discover_equals_an_uninterrupted_run(run_lash, tmp_path, explorer):
     import signal
 
     args = [*TINY, "env=doorkey", "env.size=6", "levels=3", "skills.steps=3000"]
+    args += [f"explorer={explorer}", *(["explorer.calibrate=50"] if explorer == "latent" else [])]
     out = run_lash("discover", *args, "hydra.run.dir=whole")
     assert out.returncode == 0, out.stderr
     proc = _start(tmp_path, "discover", *args, "hydra.run.dir=cut")

@@ -9,6 +9,7 @@ import torch
 
 from lash_cli.config.discover import ExplorerConfig
 from lash_cli.config.env import EnvConfig
+from lash_cli.core.decisions import chain
 from lash_cli.core.errors import ConfigError
 from lash_cli.core.networks import Encoder, QNetwork
 from lash_cli.core.spaces import ObsSpec
@@ -18,6 +19,7 @@ from lash_cli.skills.execute import Walker
 from lash_cli.skills.explore import (
     FrontierExplorer,
     GreedyExplorer,
+    LatentExplorer,
     NoveltyExplorer,
     RandomExplorer,
     coverage,
@@ -209,6 +211,83 @@ def test_explorers_aim_at_what_exploration_has_not_run_the_planner_sees_everythi
     for explorer in (FrontierExplorer(model), NoveltyExplorer(model)):
         assert {explorer.select(a, dag, np.random.default_rng(i)) for i in range(20)} == {n - 1}
     assert model.visits().tolist() == [0, n - 1]  # arrivals while exploring only
+
+
+def positions_dag() -> SkillDAG:
+    """One level whose encoder is f(x, y) = (0, x, y, 0): the cells of (x, y), exactly."""
+    dag = small_dag(levels=1)
+    encoder = Encoder(V2, 4, [])
+    with torch.no_grad():
+        encoder.net[-1].weight.copy_(torch.tensor([[0.0, 0], [1, 0], [0, 1], [0, 0]]))
+        encoder.net[-1].bias.zero_()
+    dag.levels[0].encoder = encoder
+    return dag
+
+
+def test_latent_explorer_is_uniform_until_it_has_an_embedding_then_plans_over_cells():
+    run_model = OutcomeModel(V2)
+    latent = LatentExplorer(run_model, dims=2, cell=0.5, calibrate=4)
+    primitives = small_dag(levels=0)
+    n0 = primitives.n_nodes
+    picks = {
+        latent.select(np.zeros(2, np.float32), primitives, np.random.default_rng(i))
+        for i in range(60)
+    }
+    assert picks == set(range(n0)) and latent.width is None
+    dag = positions_dag()
+    n = dag.n_nodes
+    for i, xy in enumerate(([0, 0], [2, 2], [0, 2], [2, 0])):  # calibration: std 1 each way
+        latent.select(np.array(xy, np.float32), dag, np.random.default_rng(i))
+    assert latent.width.tolist() == [0.5, 0.5]
+    a1, a2, b = (np.array(v, np.float32) for v in ([0.1, 0.0], [0.4, 0.2], [3.0, 0.0]))
+    assert latent.cell_of(a1).tolist() == latent.cell_of(a2).tolist() == [0, 0]
+    latent.record(a1, 0, b, 1, 0.0, False)  # a1 and a2 share a cell, so they share outcomes
+    assert {latent.select(a2, dag, np.random.default_rng(i)) for i in range(60)} == set(range(1, n))
+    for node in range(1, n):
+        latent.record(a2, node, a1, 1, 0.0, False)
+    assert {latent.select(a1, dag, np.random.default_rng(i)) for i in range(20)} == {0}  # to b
+    run_model.exploring = False  # skill learning: not heard
+    latent.record(b, 0, a1, 1, 0.0, False)
+    assert latent.model.get(latent.cell_of(b), explored=True) is not None  # reached, ...
+    assert latent.model.tables(n, explored=True)[0][latent.model.get(latent.cell_of(b))][0] < 0
+    two = small_dag(levels=2)  # a new level: a new embedding, calibrated afresh
+    latent.select(a1, two, np.random.default_rng(0))
+    assert latent.levels == 2 and latent.width is None and latent.model.pairs == 0
+
+
+@pytest.mark.parametrize("obs", ["grid", "egocentric", "pixels"])
+def test_latent_explorer_runs_unchanged_from_every_observation(obs):
+    cfg = EnvConfig.of("minigrid", id="MiniGrid-DoorKey-5x5-v0", obs=obs, max_steps=50)
+    env = make_env(cfg, reward_free=True, seed=0)
+    dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_spec)
+    torch.manual_seed(0)
+    n = dag.n_nodes
+    skills = [Skill(n + h, 1, 2, 1 - 2 * h, n, 3, 0, h, 0.1) for h in range(2)]
+    net = QNetwork(env.obs_spec, n, 2, [16])
+    level = Level(1, Encoder(env.obs_spec, 4, [16]), [net], [s.node for s in skills])
+    dag.add_level(level, skills)
+    model = OutcomeModel(env.obs_spec)
+    latent = LatentExplorer(model, dims=2, cell=0.25, calibrate=20)
+    walker = Walker(env, dag, max_node_steps=50, on_decision=chain(model.record, latent.record))
+    explore(walker, latent, 600, np.random.default_rng(0))
+    assert latent.width is not None and (latent.width > 0).all()
+    assert latent.model.explored_pairs > 10 and latent.model.spec.shape == (2,)
+
+
+def test_an_outcome_that_changes_under_aliasing_makes_the_frontier_replan():
+    dag = small_dag(levels=1)
+    n = dag.n_nodes
+    a, b, c = (np.array(v, np.float32) for v in ([0, 0], [1, 0], [2, 0]))
+    model = OutcomeModel(V2)
+    for node in range(n):  # a and b are done, neither leads to c, which has untried nodes
+        model.add(a, node, b if node == 0 else a, 1)
+        model.add(b, node, b, 1)
+    model.add(c, 0, c, 1)
+    fr = FrontierExplorer(model)
+    assert {fr.select(a, dag, np.random.default_rng(i)) for i in range(40)} == set(range(n))
+    model.add(a, 1, c, 1)  # an aliased a: node 1 leads to c now (no new pair)
+    assert model.changes == 1 and model.pairs == 2 * n + 1
+    assert {fr.select(a, dag, np.random.default_rng(i)) for i in range(20)} == {1}
 
 
 def test_novelty_and_frontier_explorers_cover_more_of_doorkey_than_the_random_walk():

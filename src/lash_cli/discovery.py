@@ -21,6 +21,7 @@ import torch
 from lash_cli.agents.learner import LinearSchedule
 from lash_cli.buffers import TrajectoryBuffer
 from lash_cli.config.discover import DiscoverConfig
+from lash_cli.core.decisions import chain
 from lash_cli.core.networks import Encoder
 from lash_cli.core.state import RandomState, Stateful
 from lash_cli.envs import StateGraph, enumerate_states, make_env, visited_states
@@ -29,7 +30,7 @@ from lash_cli.laplacian.trainer import build_encoder, train_laplacian, untrained
 from lash_cli.runs import Run, RunLoop, atomic_write_text
 from lash_cli.skills.dag import Level, Skill, SkillDAG
 from lash_cli.skills.execute import Walker
-from lash_cli.skills.explore import coverage, explore, make_explorer
+from lash_cli.skills.explore import LatentExplorer, coverage, explore, make_explorer
 from lash_cli.skills.learner import DQNSkills, LevelSkills, SkillLearner, learn_skills
 from lash_cli.skills.model import OutcomeModel
 from lash_cli.skills.planner import PlannedSkills
@@ -100,6 +101,7 @@ class Discovery:
             )
         self.model = OutcomeModel(env.obs_spec)  # every decision of every phase lands here
         self.explorer = make_explorer(cfg.explorer, self.model)
+        self.latent = self.explorer if isinstance(self.explorer, LatentExplorer) else None
         self.dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_spec)
         self.trajectories = TrajectoryBuffer(cfg.trajectory_capacity, env.obs_spec)
         self.walker = Walker(
@@ -107,7 +109,7 @@ class Discovery:
             self.dag,
             max_node_steps=cfg.max_node_steps,
             trajectories=self.trajectories,
-            on_decision=self.model.record,
+            on_decision=chain(self.model.record, self.latent.record if self.latent else None),
         )
         self.metrics: dict[str, Any] = {
             "schema_version": 1,

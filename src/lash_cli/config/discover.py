@@ -6,13 +6,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Annotated
 
-from lash_cli.config import Section, at_least, one_of, unit
+from lash_cli.config import Section, at_least, one_of, positive, unit
 from lash_cli.config.agent import DQNConfig
 from lash_cli.config.env import EnvConfig, QualityConfig, check_torso
 from lash_cli.config.laplacian import LaplacianConfig
 from lash_cli.core.errors import ConfigError
 
-EXPLORERS = ("frontier", "greedy", "novelty", "random")
+EXPLORERS = ("frontier", "greedy", "latent", "novelty", "random")
 EXPLORER_MEMORIES = ("exploration", "run")
 SKILL_LEARNERS = ("planned", "dqn")
 SKILL_MEMORIES = ("run", "level")
@@ -28,12 +28,19 @@ class ExplorerConfig(Section):
     name: Annotated[str, one_of(*EXPLORERS)]
     epsilon: Annotated[float | None, unit()]
     memory: Annotated[str | None, one_of(*EXPLORER_MEMORIES)]
+    dims: Annotated[int | None, at_least(1)]
+    cell: Annotated[float | None, positive()]
+    calibrate: Annotated[int | None, at_least(2)]
 
     def check(self, prefix: str) -> None:
         if self.name == "greedy" and self.epsilon is None:
             raise ConfigError(f"{prefix}.epsilon is missing: explorer=greedy needs it")
         if self.name in ("frontier", "novelty") and self.memory is None:
             raise ConfigError(f"{prefix}.memory is missing: explorer={self.name} needs it")
+        if self.name == "latent":
+            for key in ("dims", "cell", "calibrate"):
+                if getattr(self, key) is None:
+                    raise ConfigError(f"{prefix}.{key} is missing: explorer=latent needs it")
 
 
 @dataclass(frozen=True)
@@ -94,4 +101,10 @@ class DiscoverConfig(Section):
                 f"skills_per_level={self.skills_per_level} is invalid: must be in "
                 f"1..{2 * (d - 1)} (2 signs × the d-1={d - 1} non-constant eigenvectors of "
                 f"laplacian.d={d})"
+            )
+        dims = self.explorer.dims
+        if self.explorer.name == "latent" and dims is not None and dims > d - 1:
+            raise ConfigError(
+                f"explorer.dims={dims} is invalid: must be in 1..{d - 1} (the d-1 non-constant "
+                f"eigenvectors of laplacian.d={d})"
             )

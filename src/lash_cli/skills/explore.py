@@ -6,7 +6,8 @@ primitives in the DAG both are the uniform random walk. ``novelty`` counts: it r
 never run from the current state, else the node whose observed outcome state has been reached
 least often. ``frontier`` (the default) plans: it runs a node never run from here, else heads
 for the nearest state that has one. Both read what the run's :class:`OutcomeModel` saw while
-exploring, so they remember across levels (docs/RESULTS.md compares all four)."""
+exploring, so they remember across levels (docs/RESULTS.md compares them). ``latent`` is the
+frontier over cells of the learned Laplacian embedding: it needs no exact state key."""
 
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ import numpy as np
 
 from lash_cli.config.discover import ExplorerConfig
 from lash_cli.core.decisions import Outcome
+from lash_cli.core.spaces import ObsSpec
 from lash_cli.core.state import State
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
@@ -69,8 +71,8 @@ class FrontierExplorer:
     """Directed exploration on the model of what ran: at a state with a node never run from
     it, run one of those; elsewhere head for the nearest such (state, node) pair by value
     iteration on the observed outcomes (an untried pair is worth 1, ``GAMMA`` per primitive
-    step), replanned whenever the model learned a new pair. ``explored`` as for
-    :class:`NoveltyExplorer`."""
+    step), replanned whenever the model learned a new pair or an outcome changed. ``explored``
+    as for :class:`NoveltyExplorer`."""
 
     GAMMA = 0.95
     HORIZON = 100  # value-iteration sweeps: farther pairs are worth < GAMMA**HORIZON anyway
@@ -78,7 +80,7 @@ class FrontierExplorer:
     def __init__(self, model: OutcomeModel, explored: bool = True) -> None:
         self.model, self.explored = model, explored
         self.q: np.ndarray | None = None
-        self._planned_for: tuple[int, int, int] | None = None  # (pairs, terminals, nodes)
+        self._planned_for: tuple[int, ...] | None = None  # (pairs, changes, terminals, nodes)
 
     def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int:
         state = self.model.get(obs, explored=self.explored)
@@ -89,7 +91,7 @@ class FrontierExplorer:
         if len(untried):
             return int(rng.choice(untried))
         pairs = self.model.explored_pairs if self.explored else self.model.pairs
-        now = (pairs, self.model.terminals, dag.n_nodes)
+        now = (pairs, self.model.changes, self.model.terminals, dag.n_nodes)
         if self.q is None or self._planned_for != now or state >= len(self.q):
             q, _ = value_iteration(
                 nxt, steps, self.GAMMA, unknown=1.0, tol=0.0, max_iterations=self.HORIZON
@@ -97,6 +99,70 @@ class FrontierExplorer:
             self.q, self._planned_for = q[0], now
         row = self.q[state]
         return int(rng.choice(np.flatnonzero(row >= row.max() - 1e-12)))
+
+
+class LatentExplorer:
+    """The frontier explorer over cells of a learned embedding, for observations that identify
+    no state (aliased views) or that a table would key badly (pixels, changing layouts). A
+    decision point is the cell ``floor(f(s) / width)`` of eigenvectors 2..``dims``+1 of the
+    newest DAG level's Laplacian encoder, ``width`` being ``cell`` standard deviations of each
+    over the first ``calibrate`` decisions after that level arrived. Those decisions, and every
+    one before the DAG has a level, are uniform. Its own outcome model holds cells: states in one
+    cell share their outcomes (the last seen). It starts afresh with each level's embedding, so
+    a discover checkpoint (written between levels) needs none of its state. It hears
+    exploration's decisions only (while ``run_model.exploring``)."""
+
+    MEMO = 100_000  # cells remembered per observation hash before the memo is cleared
+
+    def __init__(self, run_model: OutcomeModel, dims: int, cell: float, calibrate: int) -> None:
+        self.run_model, self.dims, self.cell, self.calibrate = run_model, dims, cell, calibrate
+        self.levels = 0  # the DAG level whose encoder makes the cells; 0: none yet
+        self.dag: SkillDAG | None = None
+        self._fresh()
+
+    def _fresh(self) -> None:
+        self.model = OutcomeModel(ObsSpec((self.dims,), "int64"))
+        self.frontier = FrontierExplorer(self.model)
+        self.sample: list[np.ndarray] = []  # calibration embeddings
+        self.width: np.ndarray | None = None
+        self._memo: dict[int, np.ndarray] = {}  # a function of the observation: only a cache
+
+    def _embed(self, obs: np.ndarray) -> np.ndarray:
+        assert self.dag is not None and self.levels > 0
+        encoder = self.dag.levels[self.levels - 1].encoder
+        return encoder.embed(obs[None])[0, 1 : 1 + self.dims].astype(np.float64)
+
+    def cell_of(self, obs: np.ndarray) -> np.ndarray:
+        assert self.width is not None
+        h = hash(obs.tobytes())
+        c = self._memo.get(h)
+        if c is None:
+            if len(self._memo) >= self.MEMO:
+                self._memo.clear()
+            c = self._memo[h] = np.floor(self._embed(obs) / self.width).astype(np.int64)
+        return c
+
+    def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int:
+        self.dag = dag
+        if dag.n_levels != self.levels:
+            self.levels = dag.n_levels
+            self._fresh()
+        if self.levels == 0:
+            return int(rng.integers(dag.n_nodes))
+        if self.width is None:
+            self.sample.append(self._embed(obs))
+            if len(self.sample) >= self.calibrate:
+                std = np.std(np.stack(self.sample), axis=0)
+                self.width = self.cell * np.maximum(std, 1e-6)
+            return int(rng.integers(dag.n_nodes))
+        return self.frontier.select(self.cell_of(obs), dag, rng)
+
+    def record(
+        self, obs: np.ndarray, node: int, next_obs: np.ndarray, steps: int, r: float, t: bool
+    ) -> None:
+        """A decision hook, chained after the run model's."""
+        if self.width is not None and self.run_model.exploring:
+            self.model.record(self.cell_of(obs), node, self.cell_of(next_obs), steps, r, t)
 
 
 class ExplorerAgent:
@@ -140,6 +206,9 @@ def make_explorer(cfg: ExplorerConfig, model: OutcomeModel) -> Explorer:
         return NoveltyExplorer(model, explored)
     if cfg.name == "frontier":
         return FrontierExplorer(model, explored)
+    if cfg.name == "latent":
+        assert cfg.dims is not None and cfg.cell is not None and cfg.calibrate is not None
+        return LatentExplorer(model, cfg.dims, cfg.cell, cfg.calibrate)
     return RandomExplorer()
 
 

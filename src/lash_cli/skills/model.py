@@ -42,6 +42,9 @@ class OutcomeModel:
         self.n_nodes = 0  # columns in use: 1 + the largest node seen
         self.pairs = 0  # distinct (s, node) pairs seen
         self.explored_pairs = 0  # of those, the ones exploration ran: grows when it learns
+        # outcomes replaced by a different one: never in a deterministic world seen through
+        # states, but where observations alias states (egocentric views, latent cells)
+        self.changes = 0
         self.level = 0
         self.exploring = True
         self._obs = spec.zeros(0)
@@ -95,6 +98,8 @@ class OutcomeModel:
             self._grow(self.n_states, self.n_nodes)
         if self._next[s, node] < 0:
             self.pairs += 1
+        elif self._next[s, node] != s2:
+            self.changes += 1
         self._next[s, node], self._steps[s, node] = s2, steps
         self._seen_at[s, node] = self.level
         if self.exploring:
@@ -137,7 +142,7 @@ class OutcomeModel:
         s = self.n_states
         nxt = self._next[:s, :n_nodes]
         if explored:
-            key = (self.explored_pairs, self.terminals, s, n_nodes)  # asked at every step: kept
+            key = (self.explored_pairs, self.changes, self.terminals, s, n_nodes)  # kept
             if self._view is None or self._view[0] != key:
                 view = np.where(self._explored[:s, :n_nodes] == 1, nxt, -1)
                 self._view = key, self._absorbing(view)
@@ -181,6 +186,7 @@ class OutcomeModel:
         self.index = {state_key(o): i for i, o in enumerate(self._obs)}
         self.pairs = int((self._next >= 0).sum())
         self.explored_pairs = int(self._explored.sum())
+        self.changes = 0
         self._view = None
 
 
