@@ -13,6 +13,7 @@ opened.
 from __future__ import annotations
 
 import argparse
+import ast
 import json
 from collections.abc import Callable
 from pathlib import Path
@@ -66,6 +67,13 @@ def main() -> None:
     p.add_argument("--seeds", type=int, default=5)
     p.add_argument("--out", type=Path, default=Path("benchmarks/results/visitation.json"))
     p.add_argument("--only", nargs="+", help="walkers whose name contains one of these words")
+    p.add_argument(
+        "--latent",
+        nargs="+",
+        default=[""],
+        metavar="KEY=VALUE[,KEY=VALUE]",
+        help="explorer=latent walkers, one per setting (default: its shipped settings)",
+    )
     args = p.parse_args()
 
     dag = load_dag(args.run / "dag")
@@ -73,7 +81,11 @@ def main() -> None:
     env_cfg = EnvConfig.from_spec(spec)
     primitives = SkillDAG(dag.env_spec, dag.primitive_names, dag.state_fields, dag.spec)
     n = dag.n_levels
-    latent = ExplorerConfig.of("latent")
+    latents = {}
+    for setting in args.latent:
+        pairs = (kv.split("=", 1) for kv in setting.split(",") if kv)
+        changes = {k: ast.literal_eval(v) for k, v in pairs}
+        latents[f" ({setting})" if setting else ""] = ExplorerConfig.of("latent", **changes)
     walkers: dict[str, tuple[SkillDAG, Callable[[OutcomeModel], Explorer]]] = {
         "random walk (primitives)": (primitives, lambda m: RandomExplorer()),
         "novelty (primitives)": (primitives, NoveltyExplorer),
@@ -82,8 +94,9 @@ def main() -> None:
         f"random over {n}-level DAG": (dag, lambda m: RandomExplorer()),
         f"novelty over {n}-level DAG": (dag, NoveltyExplorer),
         f"frontier over {n}-level DAG": (dag, FrontierExplorer),
-        f"latent over {n}-level DAG": (dag, lambda m: make_explorer(latent, m)),
     }
+    for name, cfg in latents.items():
+        walkers[f"latent over {n}-level DAG{name}"] = (dag, lambda m, c=cfg: make_explorer(c, m))
     if args.only:
         walkers = {k: v for k, v in walkers.items() if any(w in k for w in args.only)}
     results: dict[str, list[dict]] = {}
