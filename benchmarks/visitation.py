@@ -96,6 +96,7 @@ def main() -> None:
         f"frontier over {n}-level DAG": (dag, FrontierExplorer),
     }
     for name, cfg in latents.items():
+        walkers[f"latent (primitives){name}"] = (primitives, lambda m, c=cfg: make_explorer(c, m))
         walkers[f"latent over {n}-level DAG{name}"] = (dag, lambda m, c=cfg: make_explorer(c, m))
     if args.only:
         walkers = {k: v for k, v in walkers.items() if any(w in k for w in args.only)}

@@ -27,7 +27,8 @@ def test_unknown_command_is_one_line(run_lash):
 
 def test_command_help_and_cfg_job(run_lash):
     helped = run_lash("discover", "--help")
-    assert helped.returncode == 0 and "explorer: frontier, greedy, latent, novelty, random" in helped.stdout
+    assert helped.returncode == 0
+    assert "explorer: frontier, greedy, latent, novelty, random" in helped.stdout
     cfg = run_lash("discover", "--cfg", "job", "levels=5")
     assert cfg.returncode == 0 and "levels: 5" in cfg.stdout
 

@@ -224,21 +224,25 @@ def positions_dag() -> SkillDAG:
     return dag
 
 
-def test_latent_explorer_is_uniform_until_it_has_an_embedding_then_plans_over_cells():
+def test_latent_explorer_calibrates_each_embedding_then_plans_over_its_cells():
     run_model = OutcomeModel(V2)
     latent = LatentExplorer(run_model, dims=2, cell=0.5, calibrate=4)
     primitives = small_dag(levels=0)
     n0 = primitives.n_nodes
-    picks = {
-        latent.select(np.zeros(2, np.float32), primitives, np.random.default_rng(i))
-        for i in range(60)
-    }
-    assert picks == set(range(n0)) and latent.width is None
+    first = [np.array(v, np.float32) for v in ([0, 0], [3, 1], [1, 4], [5, 5])]
+    picks = {latent.select(o, primitives, np.random.default_rng(i)) for i, o in enumerate(first)}
+    assert len(picks) > 1 and latent.width is not None  # uniform while calibrating
+    assert latent.levels == 0 and latent.encoder is not None  # level 1: an untrained encoder
+    cells = {tuple(latent.cell_of(o)) for o in first}
+    assert len(cells) > 1  # random smooth features tell these observations apart
+    assert {
+        latent.select(first[0], primitives, np.random.default_rng(i)) for i in range(60)
+    } == set(range(n0))  # nothing run from its cell yet: every node is untried
     dag = positions_dag()
     n = dag.n_nodes
     for i, xy in enumerate(([0, 0], [2, 2], [0, 2], [2, 0])):  # calibration: std 1 each way
         latent.select(np.array(xy, np.float32), dag, np.random.default_rng(i))
-    assert latent.width.tolist() == [0.5, 0.5]
+    assert latent.encoder is dag.levels[-1].encoder and latent.width.tolist() == [0.5, 0.5]
     a1, a2, b = (np.array(v, np.float32) for v in ([0.1, 0.0], [0.4, 0.2], [3.0, 0.0]))
     assert latent.cell_of(a1).tolist() == latent.cell_of(a2).tolist() == [0, 0]
     latent.record(a1, 0, b, 1, 0.0, False)  # a1 and a2 share a cell, so they share outcomes

@@ -100,7 +100,7 @@ class Discovery:
                 soft_wrap=True,
             )
         self.model = OutcomeModel(env.obs_spec)  # every decision of every phase lands here
-        self.explorer = make_explorer(cfg.explorer, self.model)
+        self.explorer = make_explorer(cfg.explorer, self.model, cfg.seed)
         self.latent = self.explorer if isinstance(self.explorer, LatentExplorer) else None
         self.dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_spec)
         self.trajectories = TrajectoryBuffer(cfg.trajectory_capacity, env.obs_spec)

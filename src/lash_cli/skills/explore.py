@@ -16,9 +16,11 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+import torch
 
 from lash_cli.config.discover import ExplorerConfig
 from lash_cli.core.decisions import Outcome
+from lash_cli.core.networks import Encoder
 from lash_cli.core.spaces import ObsSpec
 from lash_cli.core.state import State
 from lash_cli.skills.dag import SkillDAG
@@ -106,31 +108,59 @@ class LatentExplorer:
     no state (aliased views) or that a table would key badly (pixels, changing layouts). A
     decision point is the cell ``floor(f(s) / width)`` of eigenvectors 2..``dims``+1 of the
     newest DAG level's Laplacian encoder, ``width`` being ``cell`` standard deviations of each
-    over the first ``calibrate`` decisions after that level arrived. Those decisions, and every
-    one before the DAG has a level, are uniform. Its own outcome model holds cells: states in one
-    cell share their outcomes (the last seen). It starts afresh with each level's embedding, so
-    a discover checkpoint (written between levels) needs none of its state. It hears
-    exploration's decisions only (while ``run_model.exploring``)."""
+    over the first ``calibrate`` decisions after that level arrived (those are uniform). Before
+    the DAG has a level, f is an untrained encoder (random smooth features of the observation,
+    centred on the calibration observations), so level 1 explores by the same rule. Its own
+    outcome model holds cells: states in one cell share their outcomes (the last seen). It
+    starts afresh with each level's embedding, so a discover checkpoint (written between
+    levels) needs none of its state. It hears exploration's decisions only (while
+    ``run_model.exploring``)."""
 
     MEMO = 100_000  # cells remembered per observation hash before the memo is cleared
 
-    def __init__(self, run_model: OutcomeModel, dims: int, cell: float, calibrate: int) -> None:
+    RANDOM_HIDDEN = (64, 64)  # the untrained encoder of level 1
+
+    def __init__(
+        self, run_model: OutcomeModel, dims: int, cell: float, calibrate: int, seed: int = 0
+    ) -> None:
         self.run_model, self.dims, self.cell, self.calibrate = run_model, dims, cell, calibrate
-        self.levels = 0  # the DAG level whose encoder makes the cells; 0: none yet
-        self.dag: SkillDAG | None = None
+        self.seed = seed
+        self.levels = -1  # the DAG level whose encoder makes the cells (0: the untrained one)
+        self.encoder: Encoder | None = None
         self._fresh()
 
     def _fresh(self) -> None:
         self.model = OutcomeModel(ObsSpec((self.dims,), "int64"))
         self.frontier = FrontierExplorer(self.model)
-        self.sample: list[np.ndarray] = []  # calibration embeddings
+        self.sample: list[np.ndarray] = []  # calibration observations
         self.width: np.ndarray | None = None
         self._memo: dict[int, np.ndarray] = {}  # a function of the observation: only a cache
 
     def _embed(self, obs: np.ndarray) -> np.ndarray:
-        assert self.dag is not None and self.levels > 0
-        encoder = self.dag.levels[self.levels - 1].encoder
-        return encoder.embed(obs[None])[0, 1 : 1 + self.dims].astype(np.float64)
+        assert self.encoder is not None
+        return self.encoder.embed(obs)[:, 1 : 1 + self.dims].astype(np.float64)
+
+    def _adopt(self, dag: SkillDAG) -> None:
+        """The newest level's encoder, or (no level yet) an untrained one of ``RANDOM_HIDDEN``."""
+        self.levels = dag.n_levels
+        self._fresh()
+        if self.levels:
+            self.encoder = dag.levels[-1].encoder
+            return
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(self.seed)
+            self.encoder = Encoder(dag.spec, self.dims + 1, self.RANDOM_HIDDEN).eval()
+
+    def _calibrate(self) -> None:
+        obs = np.stack(self.sample)
+        assert self.encoder is not None
+        if not self.levels:  # the untrained encoder's input centre (grids, frames)
+            with torch.no_grad():
+                self.encoder.train()
+                self.encoder(torch.from_numpy(obs))
+                self.encoder.eval()
+        std = np.std(self._embed(obs), axis=0)
+        self.width = self.cell * np.maximum(std, 1e-6)
 
     def cell_of(self, obs: np.ndarray) -> np.ndarray:
         assert self.width is not None
@@ -139,21 +169,16 @@ class LatentExplorer:
         if c is None:
             if len(self._memo) >= self.MEMO:
                 self._memo.clear()
-            c = self._memo[h] = np.floor(self._embed(obs) / self.width).astype(np.int64)
+            c = self._memo[h] = np.floor(self._embed(obs[None])[0] / self.width).astype(np.int64)
         return c
 
     def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int:
-        self.dag = dag
         if dag.n_levels != self.levels:
-            self.levels = dag.n_levels
-            self._fresh()
-        if self.levels == 0:
-            return int(rng.integers(dag.n_nodes))
+            self._adopt(dag)
         if self.width is None:
-            self.sample.append(self._embed(obs))
+            self.sample.append(np.array(obs))
             if len(self.sample) >= self.calibrate:
-                std = np.std(np.stack(self.sample), axis=0)
-                self.width = self.cell * np.maximum(std, 1e-6)
+                self._calibrate()
             return int(rng.integers(dag.n_nodes))
         return self.frontier.select(self.cell_of(obs), dag, rng)
 
@@ -197,7 +222,7 @@ class ExplorerAgent:
         self.explorer = FrontierExplorer(self.model)
 
 
-def make_explorer(cfg: ExplorerConfig, model: OutcomeModel) -> Explorer:
+def make_explorer(cfg: ExplorerConfig, model: OutcomeModel, seed: int = 0) -> Explorer:
     if cfg.name == "greedy":
         assert cfg.epsilon is not None
         return GreedyExplorer(epsilon=cfg.epsilon)
@@ -208,7 +233,7 @@ def make_explorer(cfg: ExplorerConfig, model: OutcomeModel) -> Explorer:
         return FrontierExplorer(model, explored)
     if cfg.name == "latent":
         assert cfg.dims is not None and cfg.cell is not None and cfg.calibrate is not None
-        return LatentExplorer(model, cfg.dims, cfg.cell, cfg.calibrate)
+        return LatentExplorer(model, cfg.dims, cfg.cell, cfg.calibrate, seed)
     return RandomExplorer()
 
 
