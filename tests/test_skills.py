@@ -226,7 +226,7 @@ def positions_dag() -> SkillDAG:
 
 def test_latent_explorer_calibrates_each_embedding_then_plans_over_its_cells():
     run_model = OutcomeModel(V2)
-    latent = LatentExplorer(run_model, dims=2, cell=0.5, calibrate=4)
+    latent = LatentExplorer(run_model, dims=2, cell=0.5, first_cell=0.5, calibrate=4)
     primitives = small_dag(levels=0)
     n0 = primitives.n_nodes
     first = [np.array(v, np.float32) for v in ([0, 0], [3, 1], [1, 4], [5, 5])]
@@ -271,7 +271,7 @@ def test_latent_explorer_runs_unchanged_from_every_observation(obs):
     level = Level(1, Encoder(env.obs_spec, 4, [16]), [net], [s.node for s in skills])
     dag.add_level(level, skills)
     model = OutcomeModel(env.obs_spec)
-    latent = LatentExplorer(model, dims=2, cell=0.25, calibrate=20)
+    latent = LatentExplorer(model, dims=2, cell=0.25, first_cell=0.0625, calibrate=20)
     walker = Walker(env, dag, max_node_steps=50, on_decision=chain(model.record, latent.record))
     explore(walker, latent, 600, np.random.default_rng(0))
     assert latent.width is not None and (latent.width > 0).all()

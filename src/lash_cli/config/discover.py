@@ -30,6 +30,7 @@ class ExplorerConfig(Section):
     memory: Annotated[str | None, one_of(*EXPLORER_MEMORIES)]
     dims: Annotated[int | None, at_least(1)]
     cell: Annotated[float | None, positive()]
+    first_cell: Annotated[float | None, positive()]
     calibrate: Annotated[int | None, at_least(2)]
 
     def check(self, prefix: str) -> None:
@@ -38,7 +39,7 @@ class ExplorerConfig(Section):
         if self.name in ("frontier", "novelty") and self.memory is None:
             raise ConfigError(f"{prefix}.memory is missing: explorer={self.name} needs it")
         if self.name == "latent":
-            for key in ("dims", "cell", "calibrate"):
+            for key in ("dims", "cell", "first_cell", "calibrate"):
                 if getattr(self, key) is None:
                     raise ConfigError(f"{prefix}.{key} is missing: explorer=latent needs it")
 

@@ -110,7 +110,8 @@ class LatentExplorer:
     newest DAG level's Laplacian encoder, ``width`` being ``cell`` standard deviations of each
     over the first ``calibrate`` decisions after that level arrived (those are uniform). Before
     the DAG has a level, f is an untrained encoder (random smooth features of the observation,
-    centred on the calibration observations), so level 1 explores by the same rule. Its own
+    centred on the calibration observations), cut ``first_cell`` standard deviations wide, so
+    level 1 explores by the same rule. Its own
     outcome model holds cells: states in one cell share their outcomes (the last seen). It
     starts afresh with each level's embedding, so a discover checkpoint (written between
     levels) needs none of its state. It hears exploration's decisions only (while
@@ -121,10 +122,16 @@ class LatentExplorer:
     RANDOM_HIDDEN = (64, 64)  # the untrained encoder of level 1
 
     def __init__(
-        self, run_model: OutcomeModel, dims: int, cell: float, calibrate: int, seed: int = 0
+        self,
+        run_model: OutcomeModel,
+        dims: int,
+        cell: float,
+        first_cell: float,
+        calibrate: int,
+        seed: int = 0,
     ) -> None:
-        self.run_model, self.dims, self.cell, self.calibrate = run_model, dims, cell, calibrate
-        self.seed = seed
+        self.run_model, self.dims, self.calibrate, self.seed = run_model, dims, calibrate, seed
+        self.cell, self.first_cell = cell, first_cell
         self.levels = -1  # the DAG level whose encoder makes the cells (0: the untrained one)
         self.encoder: Encoder | None = None
         self._fresh()
@@ -160,7 +167,7 @@ class LatentExplorer:
                 self.encoder(torch.from_numpy(obs))
                 self.encoder.eval()
         std = np.std(self._embed(obs), axis=0)
-        self.width = self.cell * np.maximum(std, 1e-6)
+        self.width = (self.cell if self.levels else self.first_cell) * np.maximum(std, 1e-6)
 
     def cell_of(self, obs: np.ndarray) -> np.ndarray:
         assert self.width is not None
@@ -232,8 +239,8 @@ def make_explorer(cfg: ExplorerConfig, model: OutcomeModel, seed: int = 0) -> Ex
     if cfg.name == "frontier":
         return FrontierExplorer(model, explored)
     if cfg.name == "latent":
-        assert cfg.dims is not None and cfg.cell is not None and cfg.calibrate is not None
-        return LatentExplorer(model, cfg.dims, cfg.cell, cfg.calibrate, seed)
+        assert cfg.dims and cfg.cell and cfg.first_cell and cfg.calibrate
+        return LatentExplorer(model, cfg.dims, cfg.cell, cfg.first_cell, cfg.calibrate, seed)
     return RandomExplorer()
 
 
