@@ -73,11 +73,20 @@ TABLES: dict[str, Spec] = {
     "doorkey16_grid_lash": Spec(("doorkey16_grid_lash.csv",)),
     "lavacrossing_s9n1": Spec(("presets_lavacrossing_s9n1.csv",)),
     "keycorridor_s3r3": Spec(("presets_keycorridor_s3r3.csv",)),
+    "unlockpickup": Spec(
+        ("presets_unlockpickup.csv", "presets_frontier.csv"),
+        keep=lambda row: row["id"] == "MiniGrid-UnlockPickup-v0",
+    ),
     "doorkey16_lash_defaults": Spec(("doorkey16_lash_defaults.csv",)),
     # DoorKey-16 over layouts 0-4: layout 0's LaSH and frontier rows are the first seeds of
     # their 10-seed records, so every layout has the same seeds
     "doorkey16_layouts": Spec(
-        ("doorkey16_lash_defaults.csv", "doorkey16_frontier.csv", "doorkey16_layouts.csv"),
+        (
+            "doorkey16_lash_defaults.csv",
+            "doorkey16_frontier.csv",
+            "doorkey16_layouts.csv",
+            "doorkey16_layouts_rnd.csv",
+        ),
         keep=lambda row: int(row["seed"]) < 4 and row["method"] != "lash_random_walk",
         pooled=True,
     ),
@@ -123,6 +132,22 @@ TABLES: dict[str, Spec] = {
         variant=lambda name, row: (
             FRONT.get(row["path"].split("/")[0], "") if name == "doorkey16_front.csv" else ""
         ),
+    ),
+    # discovery's explorer on layout 0, seeds 0-1: the default (frontier) against the uniform
+    # walk and explorer=latent (and latent's first version, uniform at level 1)
+    "doorkey16_explorers": Spec(
+        (
+            "doorkey16_explorer_random.csv",
+            "doorkey16_explorer_latent.csv",
+            "doorkey16_explorer_latent_uniform1.csv",
+            "doorkey16_lash_defaults.csv",
+        ),
+        keep=lambda row: int(row["seed"]) < 2 and row["method"] == "lash" and row["levels"] == "3",
+        variant=lambda name, row: {
+            "doorkey16_explorer_random.csv": "explorer=random",
+            "doorkey16_explorer_latent.csv": "explorer=latent",
+            "doorkey16_explorer_latent_uniform1.csv": "explorer=latent, uniform at level 1",
+        }.get(name, "explorer=frontier (default)"),
     ),
     "doorkey16_hierarchy_layouts": Spec(
         ("doorkey16_hierarchy_layouts.csv", "doorkey16_lash_defaults.csv", "doorkey16_layouts.csv"),
