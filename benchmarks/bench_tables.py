@@ -245,6 +245,7 @@ BENCH_TABLES: dict[str, Callable[[], str]] = {
     "sb3_dqn": sb3_dqn,
     "visitation_doorkey16": lambda: visitation("visitation.json"),
     "visitation_latent_30k": lambda: visitation("visitation_latent_30k.json"),
+    "visitation_latent_100k": lambda: visitation("visitation_latent_100k.json"),
     "visitation_latent_settings": lambda: visitation("visitation_latent_settings.json"),
     "visitation_lavacrossing": visitation_lavacrossing,
 }
