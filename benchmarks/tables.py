@@ -134,12 +134,14 @@ TABLES: dict[str, Spec] = {
         ),
     ),
     # discovery's explorer on layout 0, seeds 0-1: the default (frontier) against the uniform
-    # walk and explorer=latent (and latent's first version, uniform at level 1)
+    # walk and explorer=latent (and latent's first version, uniform at level 1; and with the
+    # DQN skill learner: discovery with no table keyed by observation)
     "doorkey16_explorers": Spec(
         (
             "doorkey16_explorer_random.csv",
             "doorkey16_explorer_latent.csv",
             "doorkey16_explorer_latent_uniform1.csv",
+            "doorkey16_explorer_latent_dqn.csv",
             "doorkey16_lash_defaults.csv",
         ),
         keep=lambda row: int(row["seed"]) < 2 and row["method"] == "lash" and row["levels"] == "3",
@@ -147,6 +149,7 @@ TABLES: dict[str, Spec] = {
             "doorkey16_explorer_random.csv": "explorer=random",
             "doorkey16_explorer_latent.csv": "explorer=latent",
             "doorkey16_explorer_latent_uniform1.csv": "explorer=latent, uniform at level 1",
+            "doorkey16_explorer_latent_dqn.csv": "explorer=latent, DQN skills (no table)",
         }.get(name, "explorer=frontier (default)"),
     ),
     "doorkey16_hierarchy_layouts": Spec(
