@@ -152,6 +152,19 @@ TABLES: dict[str, Spec] = {
             "doorkey16_explorer_latent_dqn.csv": "explorer=latent, DQN skills (no table)",
         }.get(name, "explorer=frontier (default)"),
     ),
+    "doorkey16_explorers_layouts": Spec(
+        (
+            "doorkey16_explorer_latent_layouts.csv",
+            "doorkey16_explorer_latent.csv",
+            "doorkey16_layouts.csv",
+            "doorkey16_lash_defaults.csv",
+        ),
+        keep=lambda row: row["seed"] == "0" and row["method"] == "lash" and row["levels"] == "3",
+        pooled=True,
+        variant=lambda name, row: (
+            "explorer=latent" if "latent" in name else "explorer=frontier (default)"
+        ),
+    ),
     "doorkey16_hierarchy_layouts": Spec(
         ("doorkey16_hierarchy_layouts.csv", "doorkey16_lash_defaults.csv", "doorkey16_layouts.csv"),
         keep=lambda row: int(row["seed"]) < 2 and row["method"] == "lash" and row["levels"] == "3",
