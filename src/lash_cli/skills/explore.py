@@ -111,11 +111,10 @@ class LatentExplorer:
     over the first ``calibrate`` decisions after that level arrived (those are uniform). Before
     the DAG has a level, f is an untrained encoder (random smooth features of the observation,
     centred on the calibration observations), cut ``first_cell`` standard deviations wide, so
-    level 1 explores by the same rule. Its own
-    outcome model holds cells: states in one cell share their outcomes (the last seen). It
-    starts afresh with each level's embedding, so a discover checkpoint (written between
-    levels) needs none of its state. It hears exploration's decisions only (while
-    ``run_model.exploring``)."""
+    level 1 explores by the same rule. Its own outcome model holds cells: states in one cell
+    share their outcomes (the last seen). It starts afresh with each level's embedding, so a
+    discover checkpoint (written between levels) needs none of its state. It hears
+    exploration's decisions only (while ``run_model.exploring``)."""
 
     MEMO = 100_000  # cells remembered per observation hash before the memo is cleared
 
