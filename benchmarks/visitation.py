@@ -32,11 +32,11 @@ from lash_cli.skills.explore import (
     Explorer,
     FrontierExplorer,
     GreedyExplorer,
-    LatentExplorer,
     NoveltyExplorer,
     RandomExplorer,
     coverage,
     explore,
+    explorer_hook,
     make_explorer,
 )
 from lash_cli.skills.model import OutcomeModel
@@ -54,8 +54,8 @@ def walk(
     model = OutcomeModel(dag.spec)
     env = make_env(env_cfg, reward_free=True, seed=seed)
     explorer = make(model)
-    hears = explorer.record if isinstance(explorer, LatentExplorer) else None
-    walker = Walker(env, dag, max_node_steps=1000, on_decision=chain(model.record, hears))
+    hook = chain(model.record, explorer_hook(explorer))
+    walker = Walker(env, dag, max_node_steps=1000, on_decision=hook)
     explore(walker, explorer, steps, np.random.default_rng(seed))
     return coverage(walker)
 

@@ -30,7 +30,7 @@ from lash_cli.laplacian.trainer import build_encoder, train_laplacian, untrained
 from lash_cli.runs import Run, RunLoop, atomic_write_text
 from lash_cli.skills.dag import Level, Skill, SkillDAG
 from lash_cli.skills.execute import Walker
-from lash_cli.skills.explore import LatentExplorer, coverage, explore, make_explorer
+from lash_cli.skills.explore import coverage, explore, explorer_hook, make_explorer
 from lash_cli.skills.learner import DQNSkills, LevelSkills, SkillLearner, learn_skills
 from lash_cli.skills.model import OutcomeModel
 from lash_cli.skills.planner import PlannedSkills
@@ -101,7 +101,6 @@ class Discovery:
             )
         self.model = OutcomeModel(env.obs_spec)  # every decision of every phase lands here
         self.explorer = make_explorer(cfg.explorer, self.model, cfg.seed)
-        self.latent = self.explorer if isinstance(self.explorer, LatentExplorer) else None
         self.dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_spec)
         self.trajectories = TrajectoryBuffer(cfg.trajectory_capacity, env.obs_spec)
         self.walker = Walker(
@@ -109,7 +108,7 @@ class Discovery:
             self.dag,
             max_node_steps=cfg.max_node_steps,
             trajectories=self.trajectories,
-            on_decision=chain(self.model.record, self.latent.record if self.latent else None),
+            on_decision=chain(self.model.record, explorer_hook(self.explorer)),
         )
         self.metrics: dict[str, Any] = {
             "schema_version": 1,

@@ -19,7 +19,7 @@ import numpy as np
 import torch
 
 from lash_cli.config.discover import ExplorerConfig
-from lash_cli.core.decisions import Outcome
+from lash_cli.core.decisions import DecisionHook, Outcome
 from lash_cli.core.networks import Encoder
 from lash_cli.core.spaces import ObsSpec
 from lash_cli.core.state import State
@@ -226,6 +226,12 @@ class ExplorerAgent:
     def load_state_dict(self, state: State) -> None:
         self.model.load_state_dict(state["model"])
         self.explorer = FrontierExplorer(self.model)
+
+
+def explorer_hook(explorer: Explorer) -> DecisionHook | None:
+    """The decision hook an explorer needs beside the run's model (only the latent explorer
+    keeps a model of its own)."""
+    return explorer.record if isinstance(explorer, LatentExplorer) else None
 
 
 def make_explorer(cfg: ExplorerConfig, model: OutcomeModel, seed: int = 0) -> Explorer:

@@ -186,7 +186,7 @@ class OutcomeModel:
         self.index = {state_key(o): i for i, o in enumerate(self._obs)}
         self.pairs = int((self._next >= 0).sum())
         self.explored_pairs = int(self._explored.sum())
-        self.changes = 0
+        self.changes = 0  # a cache key only: no plan or view survives a load
         self._view = None
 
 
