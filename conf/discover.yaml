@@ -30,7 +30,7 @@ skills:
   epsilon_start: 1.0       # ε-greedy of the followed skill, linear from ...
   epsilon_end: 0.05        # ... to ...
   epsilon_fraction: 0.5    # ... over this share of skills.steps
-  learner: planned         # planned: value iteration on the outcome model (what was seen), kept in the DAG | dqn: the off-policy learner on the eigen-purpose, as the paper
+  learner: planned         # planned: value iteration on the outcome model (what was seen), kept in the DAG | dqn: the off-policy learner on the eigen-purpose, as the paper | timed: dqn with a time-aware Q(s, node, decisions left), undiscounted over option_length
   replans: 5               # planned: times the plan is recomputed during skills.steps (behaviour follows it)
   fit_steps: 2000          # planned: gradient steps fitting the level's Q network to the plan
   memory: run              # planned: the model keeps what the whole run saw (outcomes of frozen nodes stay true) | level: only this level's

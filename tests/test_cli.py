@@ -114,7 +114,7 @@ def test_tiny_fourrooms_discover_writes_a_complete_run_folder(run_lash, tmp_path
     )
 
 
-@pytest.mark.parametrize("learner", ["dqn", "planned"])
+@pytest.mark.parametrize("learner", ["dqn", "timed", "planned"])
 def test_tiny_doorkey_discover_with_separate_networks(run_lash, tmp_path, learner):
     run = tmp_path / "run"
     out = run_lash(
@@ -132,7 +132,10 @@ def test_tiny_doorkey_discover_with_separate_networks(run_lash, tmp_path, learne
     dag = load_dag(run / "dag")
     assert len(dag.levels[0].networks) == 4 and dag.n_primitives == 6
     assert len(dag.levels[0].plans) == (4 if learner == "planned" else 0)
-    assert ("losses/td_loss" in _tags(run)) == (learner == "dqn")
+    assert ("losses/td_loss" in _tags(run)) == (learner != "planned")
+    timed = learner == "timed"  # a head per decisions left, kept on disk
+    assert [s.timed for s in dag.skills] == [timed] * 4
+    assert {net.n_heads for net in dag.levels[0].networks} == {5 if timed else 1}
     header = (run / "level_1" / "eigenvectors.csv").read_text().splitlines()[0]
     assert header.startswith("x,y,dir,has_key,door_open,f1,")
 

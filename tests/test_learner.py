@@ -47,6 +47,30 @@ def test_double_dqn_learns_exact_smdp_values_for_every_head():
     np.testing.assert_allclose(q[:, 1], expected_head1, atol=0.05)
 
 
+def test_a_time_aware_critic_learns_the_exact_finite_horizon_values():
+    """s0 --a0 (r=1)--> sink;  s0 --a1 (r=0)--> s1 --any (r=2)--> sink2 (10 steps each: no γ
+    applies). With 1 decision left a0 is best, with 2 a1: a discounted critic cannot see that."""
+    cfg = DQNConfig.of("dqn", hidden=[32], lr=3e-3, gamma=GAMMA, batch_size=32, target_update=50)
+    eye = np.eye(4, dtype=np.float32)
+    buf = ReplayBuffer(64, spec=ObsSpec.vector(4), n_heads=2)
+    rows = [(0, 0, 1.0, 2), (0, 1, 0.0, 1), (1, 0, 2.0, 3), (1, 1, 2.0, 3)]
+    rows += [(s, a, 0.0, s) for s in (2, 3) for a in (0, 1)]
+    for s, a, r, s2 in rows:
+        buf.add(eye[s], a, np.array([r, -r]), eye[s2], False, 10)
+    critic = Critic(ObsSpec.vector(4), 2, 2 * 3, cfg, seed=0, horizon=3)
+    rng = np.random.default_rng(0)
+    for _ in range(3000):
+        batch = buf.sample(32, rng)
+        critic.update(batch, batch.reward)
+    q = critic.q_values(eye[:1])[0]  # (2 skills x 3 decisions left, actions) at s0
+    expected = np.array([[1.0, 0.0], [1.0, 2.0], [1.0, 2.0]])
+    np.testing.assert_allclose(q[:3], expected, atol=0.05)
+    np.testing.assert_allclose(q[3:], -expected, atol=0.05)
+    assert q[0].argmax() == 0 and q[1].argmax() == 1
+    with pytest.raises(ValueError, match="groups of horizon=3"):
+        Critic(ObsSpec.vector(4), 2, 4, cfg, seed=0, horizon=3)
+
+
 class Constant:
     """A relabel hook that pays every decision ``value`` and counts what it saw."""
 

@@ -71,6 +71,29 @@ def test_level2_skill_nests_and_respects_the_step_cap():
     assert capped.run(6).steps <= 4
 
 
+def test_a_timed_skill_chooses_with_the_head_of_its_decisions_left(tmp_path):
+    """Head t of a time-aware skill prefers primitive t: running it with 3 decisions (4 heads
+    from head 1 on) must take 3, 2, 1, before and after a save and load."""
+    env = make_env(CFG, reward_free=True)
+    dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, V2)
+    net = QNetwork(V2, 4, 4, [8])
+    with torch.no_grad():
+        last = net.net[-1]
+        last.weight.zero_()
+        last.bias.copy_(torch.eye(4).flatten())  # head h: action h is worth 1, the others 0
+    skill = Skill(4, 1, 2, 1, 4, 3, 0, 1, 1.0, timed=True)
+    dag.add_level(Level(1, Encoder(V2, 4, [8]), [net], [4]), [skill])
+    save_dag(dag, tmp_path / "dag")
+    for d in (dag, load_dag(tmp_path / "dag")):
+        decisions: list[int] = []
+        hook = lambda o, n, o2, k, r, t, seen=decisions: seen.append(n)  # noqa: E731
+        Walker(make_env(CFG, reward_free=True), d, max_node_steps=100, on_decision=hook).run(4)
+        assert decisions == [3, 2, 1, 4] and d.skills[0].timed
+    _edit(tmp_path / "dag", lambda m: m["nodes"][4].update(head=2))
+    with pytest.raises(DAGError, match="does not fit network 0"):
+        load_dag(tmp_path / "dag")
+
+
 def test_option_return_is_discounted_per_primitive_step_and_stops_at_the_goal():
     """An option that always steps right, started two cells left of the goal (13, 12): it gets
     r=0 then r=1 on its second step, so its return is 0 + γ·1 and it ends the episode."""

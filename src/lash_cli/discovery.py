@@ -249,6 +249,7 @@ class Discovery:
                 seed,
                 self.rng,
                 self.run.log,
+                horizon=cfg.option_length if s.learner == "timed" else 0,
             )
         with self.run.phase(f"level {level}/{cfg.levels} skills", s.steps) as advance:
             return learn_skills(
@@ -281,6 +282,8 @@ class Discovery:
         truth from sampled visited states."""
         cfg, n_nodes, n_actions = self.cfg, self.dag.n_nodes, self.n_actions()
         multihead = len(learned.networks) == 1
+        timed = cfg.skills.learner == "timed"
+        per_skill = cfg.option_length if timed else 1
         skills = [
             Skill(
                 node=n_nodes + i,
@@ -290,8 +293,9 @@ class Discovery:
                 n_actions=n_actions,
                 option_length=cfg.option_length,
                 network=0 if multihead else i,
-                head=i if multihead else 0,
+                head=i * per_skill if multihead else 0,
                 reward_scale=float(chosen.scales[i]),
+                timed=timed,
             )
             for i in range(cfg.skills_per_level)
         ]

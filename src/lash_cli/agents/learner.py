@@ -100,12 +100,26 @@ class TaskReward:
 class Critic:
     """Online and target Q networks (``heads × actions`` outputs) with Adam and the double-DQN
     SMDP update: ``y = r + (1 - done) γ^k Q'(s', argmax_a Q(s', a))``, Huber loss, gradient
-    clipping, a hard target copy every ``target_update`` updates."""
+    clipping, a hard target copy every ``target_update`` updates.
+
+    ``horizon=L > 0`` makes it a finite-horizon, undiscounted critic, the exact target of a skill
+    that makes ``L`` decisions: heads come in groups of ``L``, head ``g·L + t − 1`` is
+    ``Q_t(s, a)`` with ``t`` decisions left, and ``y = r_g + (1 - done) Q'_{t-1}(s', ·)`` with
+    ``Q_0 = 0``. Group ``g`` takes reward column ``g``, so one batch trains every skill at every
+    number of decisions left."""
 
     def __init__(
-        self, spec: ObsSpec, n_actions: int, n_heads: int, cfg: DQNConfig, seed: int
+        self,
+        spec: ObsSpec,
+        n_actions: int,
+        n_heads: int,
+        cfg: DQNConfig,
+        seed: int,
+        horizon: int = 0,
     ) -> None:
-        self.cfg = cfg
+        if horizon and n_heads % horizon:
+            raise ValueError(f"{n_heads} heads are not groups of horizon={horizon}")
+        self.cfg, self.horizon = cfg, horizon
         torch.manual_seed(seed)
         self.q = QNetwork(spec, n_actions, n_heads, cfg.hidden, cfg.torso)
         self.target = QNetwork(spec, n_actions, n_heads, cfg.hidden, cfg.torso)
@@ -131,10 +145,9 @@ class Critic:
         obs = torch.as_tensor(batch.obs)
         next_obs = torch.as_tensor(batch.next_obs)
         action = torch.as_tensor(batch.action)
-        r = torch.as_tensor(reward)  # (B, H)
-        discount = torch.as_tensor(
-            (1.0 - batch.done) * self.cfg.gamma**batch.steps, dtype=torch.float32
-        )
+        r = torch.as_tensor(reward)  # (B, H), or (B, H / horizon)
+        gamma = 1.0 if self.horizon else self.cfg.gamma
+        discount = torch.as_tensor((1.0 - batch.done) * gamma**batch.steps, dtype=torch.float32)
         with torch.no_grad():
             next_target = self.target(next_obs)  # (B, H, A)
             if self.cfg.double:
@@ -142,6 +155,9 @@ class Critic:
             else:
                 best = next_target.argmax(-1, keepdim=True)
             next_value = next_target.gather(-1, best).squeeze(-1)
+            if self.horizon:
+                r = r.repeat_interleave(self.horizon, dim=1)
+                next_value = self._one_decision_fewer(next_value)
             y = r + discount[:, None] * next_value
         q_all = self.q(obs)
         index = action.view(-1, 1, 1).expand(-1, q_all.shape[1], 1)
@@ -161,6 +177,13 @@ class Critic:
         if self.updates % self.cfg.target_update == 0:
             self.target.load_state_dict(self.q.state_dict())
         return {"losses/td_loss": loss.item(), "losses/q_values": q_taken.mean().item()}
+
+    def _one_decision_fewer(self, value: torch.Tensor) -> torch.Tensor:
+        """``(B, H)`` values with ``t`` decisions left moved to the heads with ``t + 1``;
+        the heads with one decision left get 0 (the skill ends after it)."""
+        grouped = value.view(len(value), -1, self.horizon)
+        shifted = torch.cat([torch.zeros_like(grouped[..., :1]), grouped[..., :-1]], -1)
+        return shifted.reshape(value.shape)
 
     def state_dict(self) -> State:
         return {

@@ -14,7 +14,7 @@ from lash_cli.core.errors import ConfigError
 
 EXPLORERS = ("frontier", "greedy", "latent", "novelty", "random")
 EXPLORER_MEMORIES = ("exploration", "run")
-SKILL_LEARNERS = ("planned", "dqn")
+SKILL_LEARNERS = ("planned", "dqn", "timed")
 SKILL_MEMORIES = ("run", "level")
 SKILL_NETWORKS = ("multihead", "separate")
 PURPOSES = ("laplacian", "random", "position")

@@ -28,6 +28,15 @@ class Skill:
     head: int  # head of that network
     reward_scale: float  # eigen-purpose rewards were divided by this
     stats: dict[str, float] = field(default_factory=dict)
+    timed: bool = False  # its network holds option_length heads from ``head`` on, by decisions left
+
+    def q_head(self, left: int | None = None) -> int:
+        """The network head that chooses with ``left`` decisions of the option left (None: the
+        option's first decision). A time-aware skill (``skills.learner=timed``) has one per
+        ``left``: the best node with 2 decisions left is not the best with 5."""
+        if not self.timed:
+            return self.head
+        return self.head + (self.option_length if left is None else left) - 1
 
 
 @dataclass
@@ -73,7 +82,7 @@ class SkillDAG:
         self.spec = spec
         self.levels: list[Level] = []
         self.skills: list[Skill] = []
-        self._q_memo: dict[tuple[int, bytes], np.ndarray] = {}
+        self._q_memo: dict[tuple[int, int, bytes], np.ndarray] = {}
         self.env_steps: int | None = None  # reward-free env steps spent discovering it
 
     @property
@@ -113,26 +122,28 @@ class SkillDAG:
             dag.add_level(level, [s for s in self.skills if s.level == level.level])
         return dag
 
-    def skill_q(self, node: int, obs: np.ndarray) -> np.ndarray:
-        """Q values of a frozen skill over its action set (memoised): from its level's plan
-        table where it holds the state, else from its network."""
-        key = (node, state_key(obs))
+    def skill_q(self, node: int, obs: np.ndarray, left: int | None = None) -> np.ndarray:
+        """Q values of a frozen skill over its action set with ``left`` decisions left (None:
+        at its first decision), memoised: from its level's plan table where it holds the
+        state, else from its network."""
+        s = self.skill(node)
+        head = s.q_head(left)
+        key = (node, head, state_key(obs))
         q = self._q_memo.get(key)
         if q is None:
-            s = self.skill(node)
             level = self.levels[s.level - 1]
             row = level.plans[s.network].row(obs) if level.plans else None
             if row is not None:
-                q = level.plans[s.network].q[row, s.head]
+                q = level.plans[s.network].q[row, head]
             else:
                 with torch.no_grad():
                     x = torch.as_tensor(np.asarray(obs, self.spec.dtype))[None]
-                    q = level.networks[s.network](x)[0, s.head].numpy()
+                    q = level.networks[s.network](x)[0, head].numpy()
             self._q_memo[key] = q
         return q
 
-    def greedy_action(self, node: int, obs: np.ndarray) -> int:
-        return int(self.skill_q(node, obs).argmax())
+    def greedy_action(self, node: int, obs: np.ndarray, left: int | None = None) -> int:
+        return int(self.skill_q(node, obs, left).argmax())
 
     def skill_values(self, obs: np.ndarray) -> np.ndarray:
         """``max_a Q_skill(s, a)`` for every skill, in node order (Alg. 2's selection signal)."""

@@ -128,10 +128,11 @@ class Walker:
             skill = self.dag.skill(node)
             steps, reward, discount = 0, 0.0, 1.0
             terminated = ended = False
-            for _ in range(skill.option_length):
+            for made in range(skill.option_length):
                 if steps >= budget:
                     break
-                sub = self._run(self.dag.greedy_action(node, self.obs), budget - steps)
+                choice = self.dag.greedy_action(node, self.obs, skill.option_length - made)
+                sub = self._run(choice, budget - steps)
                 reward += discount * sub.reward
                 discount *= self.gamma**sub.steps
                 steps += sub.steps

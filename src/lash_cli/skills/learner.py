@@ -7,7 +7,9 @@ learner, and (through the walker's hook) the run's outcome model. Two classes sh
 :class:`SkillLearner` protocol:
 
 - :class:`DQNSkills` (``skills.learner=dqn``, the paper's): the off-policy learner on the
-  eigen-purpose of every head, relabelled on each replayed batch;
+  eigen-purpose of every head, relabelled on each replayed batch; with ``skills.learner=timed``
+  its critic is time-aware, ``Q(s, node, decisions left)``, undiscounted over the option's
+  ``option_length`` decisions: the exact structure of a skill's objective;
 - :class:`~lash_cli.skills.planner.PlannedSkills` (``skills.learner=planned``, the default):
   value iteration on the outcome model, its plan kept in the DAG."""
 
@@ -46,8 +48,8 @@ class LevelSkills:
 
 
 class SkillLearner(Protocol):
-    def greedy(self, skill: int, obs: np.ndarray) -> int:
-        """The behaviour's greedy node for ``skill`` at ``obs``."""
+    def greedy(self, skill: int, obs: np.ndarray, left: int) -> int:
+        """The behaviour's greedy node for ``skill`` at ``obs`` with ``left`` decisions left."""
         ...
 
     def observe(
@@ -64,17 +66,31 @@ class SkillLearner(Protocol):
 
 
 def level_critics(
-    spec: ObsSpec, n_actions: int, n_skills: int, network: str, cfg: DQNConfig, seed: int
+    spec: ObsSpec,
+    n_actions: int,
+    n_skills: int,
+    network: str,
+    cfg: DQNConfig,
+    seed: int,
+    horizon: int = 0,
 ) -> list[Critic]:
-    """One critic with a head per skill (``multihead``), or one per skill (``separate``)."""
+    """One critic with a head per skill (``multihead``), or one per skill (``separate``);
+    ``horizon=L``: ``L`` heads per skill, one per decisions left (see :class:`Critic`)."""
+    per_skill = max(1, horizon)
     if network == "multihead":
-        return [Critic(spec, n_actions, n_skills, cfg, seed)]
-    return [Critic(spec, n_actions, 1, cfg, seed + i) for i in range(n_skills)]
+        return [Critic(spec, n_actions, n_skills * per_skill, cfg, seed, horizon)]
+    return [Critic(spec, n_actions, per_skill, cfg, seed + i, horizon) for i in range(n_skills)]
 
 
 class DQNSkills:
     """The level's skills as DQN on the eigen-purpose: every replayed batch is relabelled with
-    every head's purpose, so each decision trains every skill off-policy."""
+    every head's purpose, so each decision trains every skill off-policy.
+
+    ``horizon=0`` is the paper's discounted skill; ``horizon=option_length`` the time-aware one
+    (``skills.learner=timed``). A discounted critic with γ per primitive step all but ignores
+    what comes after a long sub-skill (γ^k for k steps), so higher levels learn one-decision
+    greedy skills; the skill is scored on ``f(s_L) − f(s_0)`` after ``L`` decisions, which is
+    exactly what the time-aware critic learns."""
 
     def __init__(
         self,
@@ -89,10 +105,13 @@ class DQNSkills:
         seed: int,
         rng: np.random.Generator,
         log: LogFn | None = None,
+        horizon: int = 0,
     ) -> None:
         dag = walker.dag
         self.walker, self.start, self.n_actions = walker, walker.env_steps, n_actions
-        self.critics = level_critics(dag.spec, n_actions, n_skills, network, cfg, seed)
+        self.per_skill = max(1, horizon)
+        self.horizon = horizon
+        self.critics = level_critics(dag.spec, n_actions, n_skills, network, cfg, seed, horizon)
         if len(self.critics) == 1:
             heads = {"skills": Head(self.critics[0], PurposeReward(purpose, slice(None)))}
         else:
@@ -104,10 +123,12 @@ class DQNSkills:
         self.learner = OffPolicyLearner(heads, replay, cfg, epsilon, steps, rng, log)
         self.learner.log_offset = self.start
 
-    def greedy(self, skill: int, obs: np.ndarray) -> int:
+    def greedy(self, skill: int, obs: np.ndarray, left: int) -> int:
+        offset = left - 1 if self.horizon else 0
         if len(self.critics) == 1:
-            return int(self.critics[0].q_values(obs)[0, skill].argmax())
-        return int(self.critics[skill].q_values(obs)[0, 0].argmax())
+            head = skill * self.per_skill + offset
+            return int(self.critics[0].q_values(obs)[0, head].argmax())
+        return int(self.critics[skill].q_values(obs)[0, offset].argmax())
 
     def observe(
         self, obs: np.ndarray, node: int, next_obs: np.ndarray, k: int, r: float, t: bool
@@ -150,11 +171,11 @@ def learn_skills(
             else:
                 skill = int(rng.integers(n_skills))
                 eps = epsilon(done)
-                for _ in range(option_length):
+                for made in range(option_length):
                     if rng.random() < eps:
                         node = int(rng.integers(n_actions))
                     else:
-                        node = learner.greedy(skill, walker.obs)
+                        node = learner.greedy(skill, walker.obs, option_length - made)
                     if walker.run(node).ended:
                         break
             if progress is not None:

@@ -160,7 +160,7 @@ class PlannedSkills:
         nxt, steps = self.model.tables(self.n_actions, self.level)
         return plan(self.purpose.batch(self.model.observations()), nxt, steps, self.cfg.gamma)
 
-    def greedy(self, skill: int, obs: np.ndarray) -> int:
+    def greedy(self, skill: int, obs: np.ndarray, left: int) -> int:
         state = self.model.get(obs)
         choice = None
         if self.current is not None and state is not None and state < self.current.q.shape[1]:

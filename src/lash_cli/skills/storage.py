@@ -24,9 +24,10 @@ from lash_cli.core.networks import Encoder, QNetwork, spec_of
 from lash_cli.runs import atomic_write_bytes, atomic_write_text
 from lash_cli.skills.dag import Level, PlanTable, Skill, SkillDAG
 
-SCHEMA_VERSION = 3
-"""2 adds a sha256 per weight file, 3 the plan tables of planned skills; 1 and 2 are still read."""
-READABLE_VERSIONS = (1, 2, 3)
+SCHEMA_VERSION = 4
+"""2 adds a sha256 per weight file, 3 the plan tables of planned skills, 4 time-aware skills
+(``timed``: a head per decisions left); 1 to 3 are still read."""
+READABLE_VERSIONS = (1, 2, 3, 4)
 FORMAT = "lash-skill-dag"
 MANIFEST = "manifest.json"
 
@@ -98,6 +99,7 @@ def save_dag(dag: SkillDAG, folder: Path, config: dict[str, Any] | None = None) 
                 "option_length": s.option_length,
                 "network": s.network,
                 "head": s.head,
+                "timed": s.timed,
                 "reward_scale": s.reward_scale,
                 "stats": s.stats,
             }
@@ -244,7 +246,9 @@ def load_dag(folder: Path | str) -> SkillDAG:
             for node in lv["skills"]:
                 n = skills_by_node[node]
                 net = networks[n["network"]]
-                if n["head"] >= net.n_heads or len(n["actions"]) != net.n_actions:
+                timed = bool(n.get("timed", False))
+                last = n["head"] + (int(n["option_length"]) - 1 if timed else 0)
+                if last >= net.n_heads or len(n["actions"]) != net.n_actions:
                     raise DAGError(
                         f"{folder / MANIFEST}: node {node} does not fit network {n['network']}"
                     )
@@ -260,6 +264,7 @@ def load_dag(folder: Path | str) -> SkillDAG:
                         head=int(n["head"]),
                         reward_scale=float(n["reward_scale"]),
                         stats=dict(n.get("stats", {})),
+                        timed=timed,
                     )
                 )
             level = Level(
