@@ -136,12 +136,18 @@ def _weights(folder):
     return [(lv["encoder"]["sha256"], [n["sha256"] for n in lv["networks"]]) for lv in m["levels"]]
 
 
-@pytest.mark.parametrize("explorer", ["frontier", "latent"])
-def test_interrupted_and_resumed_discover_equals_an_uninterrupted_run(run_lash, tmp_path, explorer):
+@pytest.mark.parametrize(
+    "method",
+    [
+        ["explorer=frontier"],  # the tables: outcome model, plans
+        ["explorer=latent", "explorer.calibrate=50", "skills.learner=timed"],  # the networks
+    ],
+    ids=["tables", "networks"],
+)
+def test_interrupted_and_resumed_discover_equals_an_uninterrupted_run(run_lash, tmp_path, method):
     import signal
 
-    args = [*TINY, "env=doorkey", "env.size=6", "levels=3", "skills.steps=3000"]
-    args += [f"explorer={explorer}", *(["explorer.calibrate=50"] if explorer == "latent" else [])]
+    args = [*TINY, "env=doorkey", "env.size=6", "levels=3", "skills.steps=3000", *method]
     out = run_lash("discover", *args, "hydra.run.dir=whole")
     assert out.returncode == 0, out.stderr
     proc = _start(tmp_path, "discover", *args, "hydra.run.dir=cut")

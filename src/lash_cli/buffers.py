@@ -46,6 +46,10 @@ class ReplayBuffer:
     def __len__(self) -> int:
         return self._size
 
+    def clear(self) -> None:
+        """Forget every stored decision (the arrays are reused)."""
+        self._next = self._size = 0
+
     def add(
         self,
         obs: np.ndarray,
@@ -165,6 +169,11 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         self.alpha, self.beta, self.eps = alpha, beta, eps
         self.tree = SumTree(capacity)
         self.max_priority = 1.0  # of p^α
+
+    def clear(self) -> None:
+        super().clear()
+        self.tree = SumTree(self.capacity)
+        self.max_priority = 1.0
 
     def add(
         self,

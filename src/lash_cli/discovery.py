@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from lash_cli.agents.learner import LinearSchedule
+from lash_cli.agents.learner import LinearSchedule, make_replay
 from lash_cli.buffers import TrajectoryBuffer
 from lash_cli.config.discover import DiscoverConfig
 from lash_cli.core.decisions import chain
@@ -31,7 +31,13 @@ from lash_cli.runs import Run, RunLoop, atomic_write_text
 from lash_cli.skills.dag import Level, Skill, SkillDAG
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.explore import coverage, explore, explorer_hook, make_explorer
-from lash_cli.skills.learner import DQNSkills, LevelSkills, SkillLearner, learn_skills
+from lash_cli.skills.learner import (
+    DQNSkills,
+    Experience,
+    LevelSkills,
+    SkillLearner,
+    learn_skills,
+)
 from lash_cli.skills.model import OutcomeModel
 from lash_cli.skills.planner import PlannedSkills
 from lash_cli.skills.purpose import EigenPurpose, choose_eigenvectors, one_step_scales
@@ -103,12 +109,22 @@ class Discovery:
         self.explorer = make_explorer(cfg.explorer, self.model, cfg.seed)
         self.dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_spec)
         self.trajectories = TrajectoryBuffer(cfg.trajectory_capacity, env.obs_spec)
+        self.experience = None  # the DQN skill learners' replay of every decision
+        if cfg.skills.learner != "planned":
+            flat = cfg.skills.hierarchy == "flat"
+            self.experience = Experience(
+                make_replay(cfg.agent, env.obs_spec), len(env.action_names) if flat else None
+            )
         self.walker = Walker(
             env,
             self.dag,
             max_node_steps=cfg.max_node_steps,
             trajectories=self.trajectories,
-            on_decision=chain(self.model.record, explorer_hook(self.explorer)),
+            on_decision=chain(
+                self.model.record,
+                explorer_hook(self.explorer),
+                None if self.experience is None else self.experience.record,
+            ),
         )
         self.metrics: dict[str, Any] = {
             "schema_version": 1,
@@ -123,12 +139,15 @@ class Discovery:
         }
 
     def parts(self) -> dict[str, Stateful]:
-        return {
+        parts: dict[str, Stateful] = {
             "trajectories": self.trajectories,
             "model": self.model,
             "walker": self.walker,
             "random": RandomState(self.rng),
         }
+        if self.experience is not None:
+            parts["experience"] = self.experience
+        return parts
 
     def resume(self, loop: RunLoop) -> int:
         """Continue after the checkpoint's level (a level saved after it is redone); returns
@@ -155,6 +174,8 @@ class Discovery:
         walker.visits.clear()
         first_episode = len(walker.episode_maxima)
         self.model.level, self.model.exploring = level, True
+        if self.experience is not None and self.cfg.skills.memory == "level":
+            self.experience.replay.clear()
         title = f"level {level}/{self.cfg.levels} explore"
         with self.run.phase(title, self.cfg.explore_steps) as advance:
             explore(walker, self.explorer, self.cfg.explore_steps, self.rng, advance)
@@ -237,6 +258,7 @@ class Discovery:
                 self.run.log,
             )
         else:
+            assert self.experience is not None  # kept for every learner but planned
             learner = DQNSkills(
                 self.walker,
                 purpose,
@@ -248,6 +270,7 @@ class Discovery:
                 s.steps,
                 seed,
                 self.rng,
+                self.experience.replay,
                 self.run.log,
                 horizon=cfg.option_length if s.learner == "timed" else 0,
             )

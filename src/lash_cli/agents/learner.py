@@ -253,13 +253,19 @@ class OffPolicyLearner:
         steps: int,
     ) -> None:
         self.replay.add(obs, action, reward, next_obs, terminated, steps)
+        self.heard(next_obs)
+
+    def heard(self, next_obs: np.ndarray) -> None:
+        """A decision ending in ``next_obs`` was stored in the replay (here, or by whoever owns
+        a replay shared with this learner): it counts towards the update schedule."""
         for h in self.heads.values():
             h.relabel.observe(next_obs)
         self.stored += 1
 
     def due(self) -> bool:
         """Whether the decision just stored triggers a gradient step."""
-        return self.stored >= self.cfg.learning_starts and self.stored % self.cfg.train_freq == 0
+        filled = len(self.replay) >= self.cfg.learning_starts
+        return filled and self.stored % self.cfg.train_freq == 0
 
     def learn(self, step: int) -> dict[str, float]:
         """Sample one batch, relabel it for every critic, update them, reprioritize."""

@@ -27,12 +27,13 @@ from lash_cli.agents.learner import (
     LinearSchedule,
     LogFn,
     OffPolicyLearner,
-    make_replay,
 )
+from lash_cli.buffers import ReplayBuffer
 from lash_cli.config.agent import DQNConfig
 from lash_cli.core.decisions import chain
 from lash_cli.core.networks import QNetwork
 from lash_cli.core.spaces import ObsSpec
+from lash_cli.core.state import State
 from lash_cli.skills.dag import PlanTable
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.explore import Explorer
@@ -63,6 +64,31 @@ class SkillLearner(Protocol):
         ...
 
     def finish(self) -> LevelSkills: ...
+
+
+class Experience:
+    """Every decision the run made, exploration included, in one replay: what the DQN skill
+    learners train on. The eigen-purpose is relabelled on each batch, so a decision made
+    while exploring trains every later skill; without it a skill learns from its own phase
+    alone, whose episodes all start at the layout's start, and never meets the far states
+    exploration reached. ``skills.memory=level`` clears it at each level's start. With
+    ``skills.hierarchy=flat`` only primitive decisions are kept (no skill acts over skills)."""
+
+    def __init__(self, replay: ReplayBuffer, nodes_below: int | None = None) -> None:
+        self.replay, self.nodes_below = replay, nodes_below
+
+    def record(
+        self, obs: np.ndarray, node: int, next_obs: np.ndarray, k: int, r: float, t: bool
+    ) -> None:
+        """A walker decision hook."""
+        if self.nodes_below is None or node < self.nodes_below:
+            self.replay.add(obs, node, 0.0, next_obs, t, k)
+
+    def state_dict(self) -> State:
+        return self.replay.state_dict()
+
+    def load_state_dict(self, state: State) -> None:
+        self.replay.load_state_dict(state)
 
 
 def level_critics(
@@ -104,6 +130,7 @@ class DQNSkills:
         steps: int,
         seed: int,
         rng: np.random.Generator,
+        replay: ReplayBuffer,
         log: LogFn | None = None,
         horizon: int = 0,
     ) -> None:
@@ -119,7 +146,6 @@ class DQNSkills:
                 f"skill{i}": Head(c, PurposeReward(purpose, slice(i, i + 1)))
                 for i, c in enumerate(self.critics)
             }
-        replay = make_replay(cfg, dag.spec)
         self.learner = OffPolicyLearner(heads, replay, cfg, epsilon, steps, rng, log)
         self.learner.log_offset = self.start
 
@@ -133,9 +159,10 @@ class DQNSkills:
     def observe(
         self, obs: np.ndarray, node: int, next_obs: np.ndarray, k: int, r: float, t: bool
     ) -> None:
-        if node < self.n_actions:  # a decision the skills can make (flat: primitives only)
-            done = self.walker.env_steps - self.start
-            self.learner.observe(obs, node, 0.0, next_obs, False, k, done)
+        if node < self.n_actions:  # the run's experience holds it already (Experience)
+            self.learner.heard(next_obs)
+            if self.learner.due():
+                self.learner.learn(self.walker.env_steps - self.start)
 
     def after(self, done: int) -> None:
         pass
