@@ -235,7 +235,47 @@ def visitation_lavacrossing() -> str:
     return _table([*header, "episodes"], rows)
 
 
+SKILL_LEARNERS = {
+    "planned (the default)": "doorkey16_latent",
+    "dqn, replay of the skill phase alone": "doorkey16_latent_dqn",
+    "timed, replay of the skill phase alone": "doorkey16_latent_timed_phase",
+    "dqn, the run's experience": "doorkey16_latent_dqnx",
+    "timed, the run's experience": "doorkey16_latent_timed",
+}
+"""Discover runs with explorer=latent on doorkey16_short (metrics in results/discover/)."""
+
+
+def skill_optimality() -> str:
+    """Discover's own skill stats (metrics.json), per learner and level: optimality over the
+    level's 4 skills and the seeds, and the share of starts its best skill picks up the key
+    from / opens the door from (among starts without)."""
+    rows = []
+    for label, prefix in SKILL_LEARNERS.items():
+        runs = sorted((RESULTS / "discover").glob(f"{prefix}_seed*.json"))
+        levels = [json.loads(r.read_text())["levels"] for r in runs]
+        for lv in range(len(levels[0]) if levels else 0):
+            skills = [s for run in levels for s in run[lv]["skills"]]
+            opt = [s["optimality"] for s in skills]
+            best = [
+                [max(s[k] for s in run[lv]["skills"]) for run in levels]
+                for k in ("picks_up_key", "opens_door")
+            ]
+            rows.append(
+                [
+                    label,
+                    str(lv + 1),
+                    str(len(runs)),
+                    f"{statistics.fmean(opt):.2f} [{min(opt):.2f}, {max(opt):.2f}]",
+                    f"{sum(o >= 0.8 for o in opt)}/{len(opt)}",
+                    " / ".join(f"{statistics.fmean(b):.2f}" for b in best),
+                ]
+            )
+    header = ["skills.learner, replay", "level", "seeds", "optimality mean [min, max]"]
+    return _table([*header, "skills ≥ 0.8", "best skill: picks up key / opens door"], rows)
+
+
 BENCH_TABLES: dict[str, Callable[[], str]] = {
+    "skill_optimality": skill_optimality,
     "env_speed": env_speed,
     "laplacian_obs": laplacian_obs,
     "discover_presets": discover_presets,

@@ -33,7 +33,7 @@ skills:
   learner: planned         # planned: value iteration on the outcome model (what was seen), kept in the DAG | dqn: the off-policy learner on the eigen-purpose, as the paper | timed: dqn with a time-aware Q(s, node, decisions left), undiscounted over option_length
   replans: 5               # planned: times the plan is recomputed during skills.steps (behaviour follows it)
   fit_steps: 2000          # planned: gradient steps fitting the level's Q network to the plan
-  memory: run              # run: planned plans on every outcome the run saw (frozen nodes' outcomes stay true), dqn and timed replay every decision the run made, exploration included | level: only this level's
+  memory: run              # run: planned plans on every outcome the run saw (frozen nodes' outcomes stay true), dqn and timed replay every decision the run made, exploration included | level: only this level's | phase: dqn, timed: only the skill phase's own decisions
   purpose: laplacian       # laplacian: the learned eigenvectors | random: an untrained encoder's outputs (same architecture, seed and scaling) | position: the Laplacian of the agent's x, y alone (env.obs=compact)
   hierarchy: dag           # dag: a level's skills act over primitives ∪ earlier skills | flat: over primitives only (no composition)
 

@@ -104,3 +104,17 @@ def test_solve_and_evaluate_name_the_ablation(dags, tmp_path):
         "LaSH 2-level, random purposes",
         "LaSH 2-level, flat",
     }
+
+
+@pytest.mark.parametrize("memory, stored", [("run", 800), ("phase", 400)])
+def test_dqn_skills_replay_what_skills_memory_says(tmp_path, memory, stored):
+    """Level 1 explores 400 primitive steps, then learns skills for 400: the run's experience
+    holds both (skills.memory=run), the skill phase's replay only its own 400 (phase)."""
+    from lash_cli.runs import read_checkpoint
+
+    args = ["env=doorkey", "env.size=6", "levels=1", *TINY, "skills.learner=timed"]
+    out = lash("discover", *args, f"skills.memory={memory}", "hydra.run.dir=r", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    state = read_checkpoint(tmp_path / "r" / "checkpoint.safetensors")
+    assert state["experience"]["position"][1] == stored
+    assert len(state["experience"]["action"]) == stored

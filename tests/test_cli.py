@@ -57,6 +57,7 @@ def test_shell_completion_sees_through_the_subcommand(tmp_path):
         (["explorer=lazy"], "explorer=lazy"),
         (["explorer=latent", "explorer.dims=8"], "explorer.dims=8 is invalid: must be in 1..7"),
         (["explorer=latent", "explorer.cell=0"], "explorer.cell=0"),
+        (["skills.memory=phase"], "skills.memory=phase needs skills.learner=dqn or timed"),
         (["env=doorkey", "env.size=3"], "env.size=3"),
         (["env.size=12"], "env.size=12"),
         (["laplacian.objective=pca"], "laplacian.objective"),

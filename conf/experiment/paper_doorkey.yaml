@@ -21,3 +21,4 @@ skills_per_level: 4
 option_length: 5
 skills:
   learner: dqn
+  memory: phase  # each level's skills learn from their own skill phase's decisions

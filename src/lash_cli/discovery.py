@@ -274,6 +274,8 @@ class Discovery:
                 self.run.log,
                 horizon=cfg.option_length if s.learner == "timed" else 0,
             )
+        if self.experience is not None and s.memory == "phase":
+            self.experience.replay.clear()
         with self.run.phase(f"level {level}/{cfg.levels} skills", s.steps) as advance:
             return learn_skills(
                 learner,

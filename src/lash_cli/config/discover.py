@@ -15,7 +15,7 @@ from lash_cli.core.errors import ConfigError
 EXPLORERS = ("frontier", "greedy", "latent", "novelty", "random")
 EXPLORER_MEMORIES = ("exploration", "run")
 SKILL_LEARNERS = ("planned", "dqn", "timed")
-SKILL_MEMORIES = ("run", "level")
+SKILL_MEMORIES = ("run", "level", "phase")
 SKILL_NETWORKS = ("multihead", "separate")
 PURPOSES = ("laplacian", "random", "position")
 HIERARCHIES = ("dag", "flat")
@@ -95,6 +95,11 @@ class DiscoverConfig(Section):
             raise ConfigError(
                 f"skills.purpose=position needs env.obs=compact (it reads the agent's x, y "
                 f"entries of the state vector), got env.obs={self.env.obs}"
+            )
+        if self.skills.memory == "phase" and self.skills.learner == "planned":
+            raise ConfigError(
+                "skills.memory=phase needs skills.learner=dqn or timed (the replay of the skill "
+                "phase alone); the planned learner takes run or level"
             )
         d = self.laplacian.d
         if self.skills_per_level > 2 * (d - 1):

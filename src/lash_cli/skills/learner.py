@@ -71,7 +71,8 @@ class Experience:
     learners train on. The eigen-purpose is relabelled on each batch, so a decision made
     while exploring trains every later skill; without it a skill learns from its own phase
     alone, whose episodes all start at the layout's start, and never meets the far states
-    exploration reached. ``skills.memory=level`` clears it at each level's start. With
+    exploration reached. ``skills.memory=level`` clears it at each level's start, ``phase``
+    at each skill phase's start (the skill phase's own decisions alone). With
     ``skills.hierarchy=flat`` only primitive decisions are kept (no skill acts over skills)."""
 
     def __init__(self, replay: ReplayBuffer, nodes_below: int | None = None) -> None:
