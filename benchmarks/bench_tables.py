@@ -237,10 +237,11 @@ def visitation_lavacrossing() -> str:
 
 SKILL_LEARNERS = {
     "planned (the default)": "doorkey16_latent",
-    "dqn, replay of the skill phase alone": "doorkey16_latent_dqn",
-    "timed, replay of the skill phase alone": "doorkey16_latent_timed_phase",
-    "dqn, the run's experience": "doorkey16_latent_dqnx",
-    "timed, the run's experience": "doorkey16_latent_timed",
+    "dqn, skill phase alone, 1 update per 4 decisions": "doorkey16_latent_dqn",
+    "timed, skill phase alone, 1 per 4": "doorkey16_latent_timed_phase",
+    "timed, the run's experience, 1 per 4": "doorkey16_latent_timed_tf4",
+    "dqn, the run's experience, 1 per decision": "doorkey16_latent_dqnx",
+    "timed, the run's experience, 1 per decision": "doorkey16_latent_timed",
 }
 """Discover runs with explorer=latent on doorkey16_short (metrics in results/discover/)."""
 
