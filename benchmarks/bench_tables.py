@@ -239,6 +239,7 @@ SKILL_LEARNERS = {
     "planned (the default)": "doorkey16_latent",
     "dqn, skill phase alone, 1 update per 4 decisions": "doorkey16_latent_dqn",
     "timed, skill phase alone, 1 per 4": "doorkey16_latent_timed_phase",
+    "timed, skill phase alone, 1 per decision (2 levels)": "doorkey16_latent_timed_phase_tf1",
     "timed, the run's experience, 1 per 4": "doorkey16_latent_timed_tf4",
     "dqn, the run's experience, 1 per decision": "doorkey16_latent_dqnx",
     "timed, the run's experience, 1 per decision": "doorkey16_latent_timed",
@@ -275,7 +276,37 @@ def skill_optimality() -> str:
     return _table([*header, "skills ≥ 0.8", "best skill: picks up key / opens door"], rows)
 
 
+def skill_heads() -> str:
+    """benchmarks/skill_heads.py: each time-aware head against the exact Q_t, per replay."""
+    rows = []
+    for label, name in (
+        ("the skill phase alone, 1 update per 4 decisions", "skill_heads_phase.json"),
+        ("the run's experience, 1 per 4", "skill_heads_experience.json"),
+        ("the run's experience, 1 per decision", "skill_heads_experience_tf1.json"),
+    ):
+        if not (RESULTS / name).is_file():
+            continue
+        result = _load(name)
+        for skill, r in result["skills"].items():
+            cells = [f"{h['agree']:.2f} ({h['err']:.1f})" for h in r["heads"].values()]
+            rows.append([label, f"L{result['level']}", skill, f"{r['optimality']:.2f}", *cells])
+    header = ["replay", "level", "skill", "optimality"]
+    return _table([*header, *(f"t={t}: agree (err)" for t in range(1, 6))], rows)
+
+
+def skill_heads_offline() -> str:
+    """benchmarks/skill_heads.py --offline: the same critic on exact, full-coverage data."""
+    result = _load("skill_heads_offline.json")["offline"]
+    rows = [
+        [_int(int(updates)), *(f"{h['agree']:.2f} ({h['err']:.2f})" for h in per_t.values())]
+        for updates, per_t in result.items()
+    ]
+    return _table(["updates", *(f"t={t}: agree (err)" for t in range(1, 6))], rows)
+
+
 BENCH_TABLES: dict[str, Callable[[], str]] = {
+    "skill_heads": skill_heads,
+    "skill_heads_offline": skill_heads_offline,
     "skill_optimality": skill_optimality,
     "env_speed": env_speed,
     "laplacian_obs": laplacian_obs,

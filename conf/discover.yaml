@@ -40,11 +40,12 @@ skills:
 # The off-policy learner's settings for skills (conf/agent/dqn.yaml), where skills differ from
 # tasks. A skill acts for option_length decisions: a short horizon (γ=0.9) matches that and
 # learned far better than γ=0.99 (docs/RESULTS.md); frequent target copies propagate values
-# faster. The planned learner plans with this γ too.
+# faster. The planned learner plans with this γ too (skills.learner=timed is undiscounted).
+# DQN skills replay the run's experience, so one update per decision pays (docs/RESULTS.md).
 agent:
   gamma: 0.9
   target_update: 100
-  train_freq: 4
+  train_freq: 1
   replay: uniform          # the eigen-purpose rewards are dense; the measured defaults used uniform replay
 
 hydra:

@@ -110,7 +110,7 @@ def test_planned_discover_keeps_its_plans_in_the_dag_and_acts_by_them(run_lash, 
     )  # fmt: skip
     assert out.returncode == 0, out.stderr[-3000:]
     manifest = json.loads((run / "dag" / "manifest.json").read_text())
-    assert manifest["schema_version"] == 3
+    assert manifest["schema_version"] == 4
     assert all(len(lv["plans"]) == 1 and lv["plans"][0]["states"] > 0 for lv in manifest["levels"])
     dag = load_dag(run / "dag")
     for level in dag.levels:

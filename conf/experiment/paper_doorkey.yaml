@@ -22,3 +22,5 @@ option_length: 5
 skills:
   learner: dqn
   memory: phase  # each level's skills learn from their own skill phase's decisions
+agent:
+  train_freq: 4  # Nature DQN's
