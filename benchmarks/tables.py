@@ -165,6 +165,29 @@ TABLES: dict[str, Spec] = {
             "explorer=latent" if "latent" in name else "explorer=frontier (default)"
         ),
     ),
+    # the deep path on layout 0, 10 seeds: nothing keyed by observation in discovery
+    # (explorer=latent, skills.learner=timed), beside the defaults and layout 0's baselines
+    "doorkey16_deep": Spec(
+        (
+            "doorkey16_deep.csv",
+            "doorkey16_lash_defaults.csv",
+            "doorkey16_frontier.csv",
+            "doorkey16_layouts.csv",
+            "doorkey16_layouts_rnd.csv",
+        ),
+        keep=lambda row: (
+            row["layout_seed"] == "0"
+            and row["levels"] in ("3", "0", "")
+            and row["method"] != "lash_random_walk"
+        ),
+        variant=lambda name, row: (
+            "explorer=latent, skills.learner=timed (no table)"
+            if name == "doorkey16_deep.csv"
+            else "defaults (tables)"
+            if row["method"] == "lash"
+            else ""
+        ),
+    ),
     "doorkey16_hierarchy_layouts": Spec(
         ("doorkey16_hierarchy_layouts.csv", "doorkey16_lash_defaults.csv", "doorkey16_layouts.csv"),
         keep=lambda row: int(row["seed"]) < 2 and row["method"] == "lash" and row["levels"] == "3",
