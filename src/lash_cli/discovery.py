@@ -113,7 +113,9 @@ class Discovery:
         if cfg.skills.learner != "planned":
             flat = cfg.skills.hierarchy == "flat"
             self.experience = Experience(
-                make_replay(cfg.agent, env.obs_spec), len(env.action_names) if flat else None
+                make_replay(cfg.agent, env.obs_spec),
+                cfg.skills.memory,
+                len(env.action_names) if flat else None,
             )
         self.walker = Walker(
             env,
@@ -174,8 +176,8 @@ class Discovery:
         walker.visits.clear()
         first_episode = len(walker.episode_maxima)
         self.model.level, self.model.exploring = level, True
-        if self.experience is not None and self.cfg.skills.memory == "level":
-            self.experience.replay.clear()
+        if self.experience is not None:
+            self.experience.begin("explore")
         title = f"level {level}/{self.cfg.levels} explore"
         with self.run.phase(title, self.cfg.explore_steps) as advance:
             explore(walker, self.explorer, self.cfg.explore_steps, self.rng, advance)
@@ -274,8 +276,8 @@ class Discovery:
                 self.run.log,
                 horizon=cfg.option_length if s.learner == "timed" else 0,
             )
-        if self.experience is not None and s.memory == "phase":
-            self.experience.replay.clear()
+        if self.experience is not None:
+            self.experience.begin("skills")
         with self.run.phase(f"level {level}/{cfg.levels} skills", s.steps) as advance:
             return learn_skills(
                 learner,

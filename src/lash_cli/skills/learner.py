@@ -75,8 +75,15 @@ class Experience:
     at each skill phase's start (the skill phase's own decisions alone). With
     ``skills.hierarchy=flat`` only primitive decisions are kept (no skill acts over skills)."""
 
-    def __init__(self, replay: ReplayBuffer, nodes_below: int | None = None) -> None:
-        self.replay, self.nodes_below = replay, nodes_below
+    def __init__(
+        self, replay: ReplayBuffer, memory: str = "run", nodes_below: int | None = None
+    ) -> None:
+        self.replay, self.memory, self.nodes_below = replay, memory, nodes_below
+
+    def begin(self, phase: str) -> None:
+        """A level's ``explore`` or ``skills`` phase starts: forget what ``memory`` drops."""
+        if (self.memory, phase) in (("level", "explore"), ("phase", "skills")):
+            self.replay.clear()
 
     def record(
         self, obs: np.ndarray, node: int, next_obs: np.ndarray, k: int, r: float, t: bool
@@ -137,7 +144,6 @@ class DQNSkills:
     ) -> None:
         dag = walker.dag
         self.walker, self.start, self.n_actions = walker, walker.env_steps, n_actions
-        self.per_skill = max(1, horizon)
         self.horizon = horizon
         self.critics = level_critics(dag.spec, n_actions, n_skills, network, cfg, seed, horizon)
         if len(self.critics) == 1:
@@ -153,7 +159,7 @@ class DQNSkills:
     def greedy(self, skill: int, obs: np.ndarray, left: int) -> int:
         offset = left - 1 if self.horizon else 0
         if len(self.critics) == 1:
-            head = skill * self.per_skill + offset
+            head = skill * max(1, self.horizon) + offset
             return int(self.critics[0].q_values(obs)[0, head].argmax())
         return int(self.critics[skill].q_values(obs)[0, offset].argmax())
 
