@@ -34,6 +34,10 @@ COMMANDS: dict[str, list[str]] = {
         *("discover", "experiment=doorkey8", "levels=2", "skills.learner=dqn"),
         *("explore_steps=5000", "skills.steps=5000"),
     ],
+    "discover_doorkey16_grid_deep": [
+        *("discover", "experiment=doorkey16_grid", "levels=2"),
+        *("explorer=latent", "skills.learner=timed", "explore_steps=3000", "skills.steps=3000"),
+    ],
     "solve_doorkey8": ["solve", "experiment=doorkey8", "budget=5000"],
     "solve_doorkey8_random_walk": [
         *("solve", "experiment=doorkey8", "budget=5000", "solve.mode=random_walk"),

@@ -1,13 +1,15 @@
-"""What one gradient step costs per observation and torso, on this machine's CPU.
+"""What one gradient step costs per observation and torso, on this machine's CPU (or GPU).
 
 Times a Laplacian encoder step (batch of 4 x laplacian.batch_size states, as ALLO takes) and a
 Q-network step (agent.batch_size decisions, online + target forward, Adam) for each
 observation of an env, with the torso `auto` picks (MLP for compact, the cnn torso for the
-rest). `--conv` tries other convolution stacks for the cnn torso without editing the code.
+rest). `--conv` tries other convolution stacks for the cnn torso without editing the code;
+`--devices cpu cuda` times the same steps on each device (as `device=` places a run).
 
     python benchmarks/torso_cost.py --env fourrooms --obs compact grid pixels
     python benchmarks/torso_cost.py --env minigrid --id MiniGrid-DoorKey-16x16-v0 --obs compact grid
     python benchmarks/torso_cost.py --obs grid --conv 16:1,32:2 --conv 8:2
+    python benchmarks/torso_cost.py --obs compact grid pixels --devices cpu cuda
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from lash_cli.config import defaults  # noqa: E402
 from lash_cli.config.agent import DQNConfig  # noqa: E402
 from lash_cli.config.env import EnvConfig  # noqa: E402
 from lash_cli.config.laplacian import LaplacianConfig  # noqa: E402
-from lash_cli.core import networks  # noqa: E402
+from lash_cli.core import device, networks  # noqa: E402
 from lash_cli.envs import build_world  # noqa: E402
 
 
@@ -36,13 +38,16 @@ def parse_conv(text: str) -> tuple[tuple[int, int], ...]:
 
 
 def time_steps(step: object, repeat: int) -> float:
-    """Median seconds of `repeat` calls after two warm-up calls."""
+    """Median seconds of `repeat` calls after two warm-up calls (a GPU's queue is waited for)."""
+    sync = torch.cuda.synchronize if device.current().type == "cuda" else lambda: None
     for _ in range(2):
         step()  # type: ignore[operator]
     times = []
     for _ in range(repeat):
+        sync()
         t = time.perf_counter()
         step()  # type: ignore[operator]
+        sync()
         times.append(time.perf_counter() - t)
     return float(np.median(times))
 
@@ -62,7 +67,7 @@ def measure(env_cfg: EnvConfig, repeat: int) -> dict[str, object]:
     torch.manual_seed(0)
     encoder = networks.Encoder(spec, lap.d, lap.hidden)
     enc_opt = torch.optim.Adam(encoder.parameters(), lr=lap.lr)
-    x_enc = torch.as_tensor(obs[rng.integers(len(obs), size=4 * lap.batch_size)])
+    x_enc = device.tensor(obs[rng.integers(len(obs), size=4 * lap.batch_size)])
 
     def encoder_step() -> None:
         loss = encoder(x_enc).pow(2).mean()
@@ -73,8 +78,8 @@ def measure(env_cfg: EnvConfig, repeat: int) -> dict[str, object]:
     q = networks.QNetwork(spec, len(env.action_names), 4, agent.hidden)
     target = networks.QNetwork(spec, len(env.action_names), 4, agent.hidden)
     q_opt = torch.optim.Adam(q.parameters(), lr=agent.lr, fused=True)
-    x_q = torch.as_tensor(obs[rng.integers(len(obs), size=agent.batch_size)])
-    x_next = torch.as_tensor(obs[rng.integers(len(obs), size=agent.batch_size)])
+    x_q = device.tensor(obs[rng.integers(len(obs), size=agent.batch_size)])
+    x_next = device.tensor(obs[rng.integers(len(obs), size=agent.batch_size)])
 
     def q_step() -> None:
         with torch.no_grad():
@@ -86,6 +91,7 @@ def measure(env_cfg: EnvConfig, repeat: int) -> dict[str, object]:
         q_opt.step()
 
     return {
+        "device": str(device.current()),
         "obs": env_cfg.obs,
         "shape": list(spec.shape),
         "torso": encoder.torso,
@@ -102,12 +108,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--id", default="MiniGrid-DoorKey-16x16-v0", help="env.id for env=minigrid")
     p.add_argument("--obs", nargs="+", default=["compact", "grid", "egocentric", "pixels"])
     p.add_argument("--conv", action="append", type=parse_conv, help="channels:stride,...")
+    p.add_argument("--devices", nargs="+", default=["cpu"], help="cpu, cuda, cuda:N")
     p.add_argument("--repeat", type=int, default=20)
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args(argv)
     torch.set_num_threads(1)
     results = []
-    for conv in args.conv or [networks.CONV]:
+    for name, conv in ((n, c) for n in args.devices for c in args.conv or [networks.CONV]):
+        device.use(name)
         networks.CONV = conv
         for obs in args.obs:
             overrides: dict[str, object] = {"obs": obs}
@@ -119,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
             row = measure(cfg, args.repeat)
             results.append(row)
             print(
-                f"{obs:10s} {str(row['shape']):14s} {row['torso']:4s} conv={row['conv']} "
+                f"{name:6s} {obs:10s} {str(row['shape']):14s} {row['torso']:4s} conv={row['conv']} "
                 f"encoder {row['encoder_step_ms']:7.1f} ms  Q {row['q_step_ms']:6.1f} ms  "
                 f"({row['encoder_params']:,} encoder parameters)",
                 flush=True,

@@ -15,6 +15,7 @@ budget: 100000             # primitive env steps of the task phase
 equal_total: null          # a DAG (as solve's dag=): budget += its discovery env steps, so the
                            # baseline gets as many env steps as LaSH spent discovering and solving
 torch_threads: 1
+device: cpu                # cpu | auto (CUDA when torch sees one, else cpu) | cuda | cuda:N: where networks and updates run
 progress: true
 resume: false              # true: continue this run folder (hydra.run.dir=<folder>) from its last checkpoint
 

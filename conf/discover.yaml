@@ -20,6 +20,7 @@ max_correlation: 0.9       # skip eigenvectors this correlated with one a DAG sk
 trajectory_capacity: 500000  # states kept for the Laplacian (data of all levels so far)
 eval_starts: 32            # start states per skill for its stats in the manifest
 torch_threads: 1           # torch threads; 2 are faster only while nothing else runs (docs/RESULTS.md)
+device: cpu                # cpu | auto (CUDA when torch sees one, else cpu) | cuda | cuda:N: where networks and updates run
 progress: true             # rich progress bars
 resume: false              # true: continue this run folder (hydra.run.dir=<folder>) after its last completed level
 

@@ -15,6 +15,7 @@ dag: latest                # latest | a DAG folder | a discover run folder | a g
 runs_root: outputs         # where dag=latest looks for discover runs
 budget: 100000             # primitive env steps of the task phase
 torch_threads: 1
+device: cpu                # cpu | auto (CUDA when torch sees one, else cpu) | cuda | cuda:N: where networks and updates run
 progress: true
 resume: false              # true: continue this run folder (hydra.run.dir=<folder>) from its last checkpoint
 

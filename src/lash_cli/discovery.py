@@ -223,8 +223,7 @@ class Discovery:
         one a DAG skill already follows, each scaled so a good primitive step earns ~1."""
         cfg = self.cfg
         sample = self.trajectories.sample_states(4096, self.rng)
-        with torch.no_grad():
-            f_sample = encoder(torch.as_tensor(sample)).numpy()
+        f_sample = encoder.embed(sample)
         used = sorted({(s.level, s.eigenvector) for s in self.dag.skills})
         f_old = [self.dag.eigenvectors(lv, sample)[:, e - 1] for lv, e in used]
         eigs, signs, skipped = choose_eigenvectors(

@@ -27,6 +27,7 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
+from lash_cli.core import device
 from lash_cli.core.errors import ConfigError, RunError
 from lash_cli.core.state import State, Stateful, flatten, unflatten
 
@@ -86,8 +87,9 @@ def read_checkpoint(path: Path) -> State:
 
 
 def resumable(config: Mapping[str, Any]) -> dict[str, Any]:
-    """The config keys that must match for a resume (not resume itself, not progress bars)."""
-    return {k: v for k, v in config.items() if k not in ("resume", "progress")}
+    """The config keys that must match for a resume: not resume itself, not progress bars, not
+    the device (a run stopped on one machine may finish on another)."""
+    return {k: v for k, v in config.items() if k not in ("resume", "progress", "device")}
 
 
 def open_checkpoint(root: Path, config: Mapping[str, Any]) -> State | None:
@@ -175,10 +177,12 @@ class RunLoop:
     (:class:`RunError`) or a signal (``KeyboardInterrupt``) marked as such in metrics.json,
     with what was written before left valid.
 
-    ``stage`` names what runs now; a fault's message and metrics.json's ``error`` carry it."""
+    ``stage`` names what runs now; a fault's message and metrics.json's ``error`` carry it.
+    metrics.json's ``device`` says where the networks ran (after a resume: where it finished)."""
 
     def __init__(self, run: Run, config: Mapping[str, Any], metrics: dict[str, Any]) -> None:
         self.run, self.config, self.metrics = run, config, metrics
+        metrics["device"] = str(device.current())
         self.stage = "start"
 
     def resume(self, parts: Mapping[str, Stateful]) -> State | None:
@@ -189,7 +193,7 @@ class RunLoop:
             return None
         for name, part in parts.items():
             part.load_state_dict(state[name])
-        self.metrics = {**state["metrics"], "status": "running"}
+        self.metrics = {**state["metrics"], "status": "running", "device": str(device.current())}
         return state
 
     def checkpoint(self, parts: Mapping[str, Stateful], **extra: Any) -> None:

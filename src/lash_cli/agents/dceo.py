@@ -20,6 +20,7 @@ from lash_cli.agents.task import task_schedule
 from lash_cli.buffers import Batch, TrajectoryBuffer
 from lash_cli.config.agent import DQNConfig, TrainConfig
 from lash_cli.config.baseline import DCEOConfig
+from lash_cli.core import device
 from lash_cli.core.decisions import Outcome
 from lash_cli.core.networks import Encoder
 from lash_cli.core.spaces import ObsSpec
@@ -57,8 +58,8 @@ class OptionRewards:
             self.stats["losses/laplacian"] = float(self.laplacian.step(self.trajectories)[0])
             self.encoder.eval()
         with torch.no_grad():
-            f = self.encoder(torch.as_tensor(np.concatenate([batch.obs, batch.next_obs])))
-        f_s, f_next = f.numpy()[:, 1:].reshape(2, len(batch.obs), -1)
+            f = self.encoder(device.tensor(np.concatenate([batch.obs, batch.next_obs])))
+        f_s, f_next = device.numpy(f)[:, 1:].reshape(2, len(batch.obs), -1)
         reward = f_next - f_s
         return (reward / (np.abs(reward).mean(0, keepdims=True) + 1e-8)).astype(np.float32)
 

@@ -26,6 +26,7 @@ from torch import nn
 
 from lash_cli.buffers import Batch, PrioritizedReplayBuffer, ReplayBuffer
 from lash_cli.config.agent import DQNConfig
+from lash_cli.core import device
 from lash_cli.core.errors import check_finite
 from lash_cli.core.networks import QNetwork
 from lash_cli.core.spaces import ObsSpec
@@ -142,12 +143,12 @@ class Critic:
 
     def update(self, batch: Batch, reward: np.ndarray) -> dict[str, float]:
         """One gradient step on every head; leaves the batch's ``|δ|`` in :attr:`td_errors`."""
-        obs = torch.as_tensor(batch.obs)
-        next_obs = torch.as_tensor(batch.next_obs)
-        action = torch.as_tensor(batch.action)
-        r = torch.as_tensor(reward)  # (B, H), or (B, H / horizon)
+        obs = device.tensor(batch.obs)
+        next_obs = device.tensor(batch.next_obs)
+        action = device.tensor(batch.action)
+        r = device.tensor(reward)  # (B, H), or (B, H / horizon)
         gamma = 1.0 if self.horizon else self.cfg.gamma
-        discount = torch.as_tensor((1.0 - batch.done) * gamma**batch.steps, dtype=torch.float32)
+        discount = device.tensor((1.0 - batch.done) * gamma**batch.steps, dtype=torch.float32)
         with torch.no_grad():
             next_target = self.target(next_obs)  # (B, H, A)
             if self.cfg.double:
@@ -166,8 +167,8 @@ class Critic:
         if batch.weights is None:
             loss = per_sample.mean()
         else:  # prioritized replay: importance weights undo the sampling bias
-            loss = (torch.as_tensor(batch.weights) * per_sample).mean()
-        self.td_errors = (y - q_taken).detach().abs().mean(-1).numpy()
+            loss = (device.tensor(batch.weights) * per_sample).mean()
+        self.td_errors = device.numpy((y - q_taken).abs().mean(-1))
         check_finite("losses/td_loss", loss.item())
         self.optim.zero_grad(set_to_none=True)
         loss.backward()

@@ -13,6 +13,7 @@ import torch
 
 from lash_cli.buffers import Batch
 from lash_cli.config.baseline import RNDConfig
+from lash_cli.core import device
 from lash_cli.core.networks import build, seeded
 from lash_cli.core.spaces import ObsSpec
 from lash_cli.core.state import (
@@ -70,11 +71,9 @@ class RND:
 
     def _normalise(self, obs: np.ndarray) -> torch.Tensor:
         if not self.standardise:
-            return torch.as_tensor(obs)
+            return device.tensor(obs)
         x = (obs - self.obs_stats.mean) / np.sqrt(self.obs_stats.var + 1e-8)
-        return torch.as_tensor(
-            np.clip(x, -self.cfg.obs_clip, self.cfg.obs_clip), dtype=torch.float32
-        )
+        return device.tensor(np.clip(x, -self.cfg.obs_clip, self.cfg.obs_clip), dtype=torch.float32)
 
     def _error(self, x: torch.Tensor) -> torch.Tensor:
         return (self.predictor(x) - self.target(x)).pow(2).mean(-1)
@@ -96,7 +95,7 @@ class RND:
         self.optim.step()
         self.stats = {"losses/rnd_predictor": loss.item()}
         scale = np.sqrt(self.return_stats.var + 1e-8)
-        bonus = (self.cfg.int_coef * error.detach().numpy() / scale).astype(np.float32)
+        bonus = (self.cfg.int_coef * device.numpy(error) / scale).astype(np.float32)
         return batch.reward + bonus[:, None]
 
     def state_dict(self) -> State:

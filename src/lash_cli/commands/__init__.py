@@ -91,16 +91,20 @@ def print_config(console: Any, cfg: dict[str, Any], path: Path) -> None:
     atomic_write_text(path, text)
 
 
-def set_threads(threads: int) -> None:
+def set_torch(threads: int, device: str) -> None:
     """Apply ``torch_threads`` (one by default: on a shared 2-core machine more threads slow
     training whenever another process shares a core, docs/RESULTS.md), flush denormal floats
-    (Adam's moments drift into them, and the CPU handles them far slower) and refuse
-    nondeterministic kernels: same seed and config, same numbers."""
+    (Adam's moments drift into them, and the CPU handles them far slower), refuse
+    nondeterministic kernels (same seed and config, same numbers) and place the networks on
+    ``device`` (a CUDA device that is not there is a one-line error)."""
     import torch
+
+    from lash_cli.core import device as placement
 
     torch.set_num_threads(threads)
     torch.set_flush_denormal(True)
     torch.use_deterministic_algorithms(True)
+    placement.use(device)
 
 
 def stop_on_signals() -> None:

@@ -13,7 +13,7 @@ from lash_cli.commands import (
     CONFIG_DIR,
     output_dir,
     print_config,
-    set_threads,
+    set_torch,
     stop_on_signals,
     to_plain,
     user_errors,
@@ -53,7 +53,7 @@ def app(cfg: DictConfig) -> None:
     plain = to_plain(cfg)
     with user_errors("discover"):
         dcfg = DiscoverConfig.parse(plain)  # before torch is imported: under a second
-    set_threads(dcfg.torch_threads)
+        set_torch(dcfg.torch_threads, dcfg.device)
     from lash_cli.discovery import discover
     from lash_cli.runs import Run
 

@@ -11,7 +11,7 @@ from rich.table import Table
 from lash_cli.commands import (
     output_dir,
     print_config,
-    set_threads,
+    set_torch,
     stop_on_signals,
     to_plain,
     user_errors,
@@ -47,7 +47,7 @@ def task_app(command: str, cfg: DictConfig) -> None:
     plain = to_plain(cfg)
     with user_errors(command):
         tcfg = TaskRunConfig.from_mapping(plain)  # before torch is imported: under a second
-        set_threads(int(plain["torch_threads"]))
+        set_torch(int(plain["torch_threads"]), str(plain["device"]))
         from lash_cli.skills.locate import locate_dag
         from lash_cli.tasks import run_task
 

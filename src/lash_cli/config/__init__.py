@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import re
 import typing
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -80,6 +81,13 @@ def unit(low_open: bool = False, high_open: bool = False) -> Rule:
     text = f"in {'(' if low_open else '['}0, 1{')' if high_open else ']'}"
     return Rule(
         text, lambda v: (v > 0 if low_open else v >= 0) and (v < 1 if high_open else v <= 1)
+    )
+
+
+def device_name() -> Rule:
+    """Where networks run (:mod:`lash_cli.core.device`): checked here without torch."""
+    return Rule(
+        "cpu, auto, cuda or cuda:N", lambda v: bool(re.fullmatch(r"cpu|auto|cuda(:\d+)?", v))
     )
 
 

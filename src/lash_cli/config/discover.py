@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Annotated
 
-from lash_cli.config import Section, at_least, one_of, positive, unit
+from lash_cli.config import Section, at_least, device_name, one_of, positive, unit
 from lash_cli.config.agent import DQNConfig
 from lash_cli.config.env import EnvConfig, QualityConfig, check_torso
 from lash_cli.config.laplacian import LaplacianConfig
@@ -85,6 +85,7 @@ class DiscoverConfig(Section):
     trajectory_capacity: Annotated[int, at_least(2)]
     eval_starts: Annotated[int, at_least(0)]
     torch_threads: Annotated[int, at_least(1)]
+    device: Annotated[str, device_name()]
     progress: bool
     resume: bool
     budget: int | None  # an experiment preset's task budget, for solve and baseline; unused here

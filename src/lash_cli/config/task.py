@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
-from lash_cli.config import Section, at_least, one_of
+from lash_cli.config import Section, at_least, device_name, one_of
 from lash_cli.config.agent import DQNConfig, TrainConfig
 from lash_cli.config.baseline import BaselineConfig, DCEOConfig, RNDConfig
 from lash_cli.config.env import EnvConfig, QualityConfig, check_torso
@@ -37,6 +37,7 @@ class TaskCommand(Section):
     seed: int
     budget: Annotated[int, at_least(1)]
     torch_threads: Annotated[int, at_least(1)]
+    device: Annotated[str, device_name()]
     progress: bool
     resume: bool
 

@@ -15,6 +15,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from lash_cli.core import device
 from lash_cli.core.spaces import ObsSpec
 
 TORSOS = ("mlp", "cnn")
@@ -98,7 +99,8 @@ def _conv_out(size: int, stride: int) -> int:
 def build(spec: ObsSpec, hidden: Sequence[int], out_dim: int, torso: str = "auto") -> nn.Sequential:
     """Torso layers for ``spec`` followed by a linear layer to ``out_dim`` outputs. Cells and
     pixels are first centred (:class:`Centre`); the cnn torso then scales them (pixels through
-    ``PIXEL_STEM``), ``CONV``, then the MLP widths."""
+    ``PIXEL_STEM``), ``CONV``, then the MLP widths. Weights are drawn on the CPU, then the
+    network moves to the run's device (:mod:`lash_cli.core.device`)."""
     kind = torso_for(spec, torso)
     layers: list[nn.Module] = [Centre(spec.shape)] if spec.kind != "vector" and CENTRE else []
     if kind == "mlp":
@@ -124,7 +126,7 @@ def build(spec: ObsSpec, hidden: Sequence[int], out_dim: int, torso: str = "auto
         layers += [nn.Linear(width, int(h)), nn.ReLU()]
         width = int(h)
     layers.append(nn.Linear(width, out_dim))
-    return nn.Sequential(*layers)
+    return nn.Sequential(*layers).to(device.current())
 
 
 def spec_of(arch: Mapping[str, Any]) -> ObsSpec:
@@ -158,8 +160,8 @@ class QNetwork(nn.Module):
     @torch.no_grad()
     def values(self, obs: np.ndarray) -> np.ndarray:
         """``(B, heads, actions)`` Q values of numpy observations."""
-        x = torch.as_tensor(np.asarray(obs, self.spec.dtype)).reshape(-1, *self.spec.shape)
-        return self(x).numpy()
+        x = device.tensor(np.asarray(obs, self.spec.dtype)).reshape(-1, *self.spec.shape)
+        return device.numpy(self(x))
 
     def arch(self) -> dict[str, Any]:
         return {
@@ -211,7 +213,7 @@ class Encoder(nn.Module):
             mask = torch.zeros(spec.dim)
             mask[list(self.keep)] = 1.0
         self.mask: torch.Tensor | None
-        self.register_buffer("mask", mask)
+        self.register_buffer("mask", None if mask is None else mask.to(device.current()))
 
     @property
     def obs_dim(self) -> int:
@@ -226,7 +228,7 @@ class Encoder(nn.Module):
         """Embed numpy observations without gradients, for metrics, purposes and figures."""
         x = np.asarray(obs, self.spec.dtype)
         outs = [
-            self(torch.from_numpy(x[i : i + batch_size])).numpy()
+            device.numpy(self(device.tensor(x[i : i + batch_size])))
             for i in range(0, len(x), batch_size)
         ]
         return np.concatenate(outs, axis=0) if outs else np.zeros((0, self.d), np.float32)

@@ -13,6 +13,7 @@ import torch
 
 from lash_cli.buffers import TrajectoryBuffer
 from lash_cli.config.laplacian import LaplacianConfig
+from lash_cli.core import device
 from lash_cli.core.errors import check_finite
 from lash_cli.core.networks import Encoder, seeded
 from lash_cli.core.spaces import ObsSpec
@@ -53,7 +54,7 @@ def untrained_encoder(
     rng = np.random.default_rng(seed)
     with torch.no_grad():
         encoder.train()
-        encoder(torch.from_numpy(buffer.sample_states(4 * cfg.batch_size, rng)))
+        encoder(device.tensor(buffer.sample_states(4 * cfg.batch_size, rng)))
     return encoder.eval()
 
 
@@ -66,7 +67,7 @@ class LaplacianLearner:
         self.cfg, self.encoder = cfg, encoder
         self.rng = np.random.default_rng(seed)
         self.optimizer = torch.optim.Adam(encoder.parameters(), lr=cfg.lr)
-        self.duals = torch.zeros(cfg.d, cfg.d)
+        self.duals = torch.zeros(cfg.d, cfg.d, device=device.current())
         self.allo = cfg.objective == "allo"
 
     def step(self, buffer: TrajectoryBuffer, lr: float | None = None) -> torch.Tensor:
@@ -76,9 +77,7 @@ class LaplacianLearner:
         u, v = buffer.sample_pairs(batch, self.rng, cfg.offset_lambda)
         x = buffer.sample_states(batch, self.rng)
         y = buffer.sample_states(batch, self.rng)
-        f_u, f_v, f_x, f_y = self.encoder(torch.from_numpy(np.concatenate([u, v, x, y]))).split(
-            batch
-        )
+        f_u, f_v, f_x, f_y = self.encoder(device.tensor(np.concatenate([u, v, x, y]))).split(batch)
         errors = None
         if self.allo:
             terms = allo_loss(f_u, f_v, f_x, f_y, self.duals, cfg.barrier)
@@ -101,13 +100,13 @@ class LaplacianLearner:
         """Adam's state, the duals and the pair sampler (the encoder is its owner's)."""
         return {
             "optim": optimizer_state(self.optimizer),
-            "duals": self.duals.numpy().copy(),
+            "duals": device.numpy(self.duals).copy(),
             "rng": generator_state(self.rng),
         }
 
     def load_state_dict(self, state: State) -> None:
         load_optimizer_state(self.optimizer, state["optim"])
-        self.duals = torch.from_numpy(np.array(state["duals"]))
+        self.duals = device.tensor(np.array(state["duals"]))
         load_generator_state(self.rng, state["rng"])
 
 
@@ -144,7 +143,9 @@ def train_laplacian(
     d = cfg.d
     allo = learner.allo
 
-    window = torch.zeros(3)  # running sums of total, positive, orthogonality over the log window
+    window = torch.zeros(
+        3, device=device.current()
+    )  # running sums of total, positive, orthogonality over the log window
     window_steps = 0
     last: dict[str, float] = {}
     since_progress = 0

@@ -7,7 +7,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import torch
 
 from lash_cli.core.networks import Encoder, QNetwork
 from lash_cli.core.spaces import ObsSpec, state_key
@@ -136,9 +135,7 @@ class SkillDAG:
             if row is not None:
                 q = level.plans[s.network].q[row, head]
             else:
-                with torch.no_grad():
-                    x = torch.as_tensor(np.asarray(obs, self.spec.dtype))[None]
-                    q = level.networks[s.network](x)[0, head].numpy()
+                q = level.networks[s.network].values(obs)[0, head]
             self._q_memo[key] = q
         return q
 
@@ -151,6 +148,4 @@ class SkillDAG:
 
     def eigenvectors(self, level: int, obs: np.ndarray) -> np.ndarray:
         """The level's representation ``f(s)``, shape ``(n, d)``."""
-        with torch.no_grad():
-            x = torch.as_tensor(np.asarray(obs, self.spec.dtype))
-            return self.levels[level - 1].encoder(x).numpy()
+        return self.levels[level - 1].encoder.embed(obs)

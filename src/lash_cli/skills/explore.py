@@ -19,6 +19,7 @@ import numpy as np
 import torch
 
 from lash_cli.config.discover import ExplorerConfig
+from lash_cli.core import device
 from lash_cli.core.decisions import DecisionHook, Outcome
 from lash_cli.core.networks import Encoder
 from lash_cli.core.spaces import ObsSpec
@@ -163,7 +164,7 @@ class LatentExplorer:
         if not self.levels:  # the untrained encoder's input centre (grids, frames)
             with torch.no_grad():
                 self.encoder.train()
-                self.encoder(torch.from_numpy(obs))
+                self.encoder(device.tensor(obs))
                 self.encoder.eval()
         std = np.std(self._embed(obs), axis=0)
         self.width = (self.cell if self.levels else self.first_cell) * np.maximum(std, 1e-6)

@@ -22,6 +22,7 @@ from torch import nn
 
 from lash_cli.agents.learner import LogFn
 from lash_cli.config.agent import DQNConfig
+from lash_cli.core import device
 from lash_cli.core.errors import check_finite
 from lash_cli.core.networks import QNetwork
 from lash_cli.skills.dag import PlanTable
@@ -98,9 +99,9 @@ def fit_network(
     share of (skill, state) pairs whose network argmax is a planned-optimal node."""
     q = target.q[plan_heads]  # (H, S, N)
     y = finite_targets(target, plan_heads)
-    y_t = torch.as_tensor(y.transpose(1, 0, 2))  # (S, H, N)
-    x_t = torch.as_tensor(obs)
-    weights = torch.as_tensor(target.known.any(axis=1), dtype=torch.float32)  # states with data
+    y_t = device.tensor(y.transpose(1, 0, 2))  # (S, H, N)
+    x_t = device.tensor(obs)
+    weights = device.tensor(target.known.any(axis=1), dtype=torch.float32)  # states with data
     optim = torch.optim.Adam(net.parameters(), lr=lr)
     gen = torch.Generator().manual_seed(seed)
     n = len(obs)
@@ -117,7 +118,7 @@ def fit_network(
         optim.step()
     net.eval()
     with torch.no_grad():
-        choice = net(x_t)[:, heads].argmax(-1).numpy().T  # (H, S)
+        choice = device.numpy(net(x_t)[:, heads].argmax(-1)).T  # (H, S)
     best = q.max(-1, keepdims=True)
     picked = np.take_along_axis(q, choice[..., None], -1)[..., 0]
     with_data = np.asarray(target.known.any(axis=1))

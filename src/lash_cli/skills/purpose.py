@@ -12,6 +12,7 @@ import numpy as np
 import torch
 
 from lash_cli.buffers import Batch, TrajectoryBuffer
+from lash_cli.core import device
 from lash_cli.core.networks import Encoder
 from lash_cli.core.spaces import state_key
 from lash_cli.core.state import State
@@ -37,9 +38,9 @@ class EigenPurpose:
         v = self._memo.get(key)
         if v is None:
             with torch.no_grad():
-                x = torch.as_tensor(np.asarray(obs, self.encoder.spec.dtype))[None]
-                full = self.encoder(x)[0]
-            v = full.numpy()[self.columns] * self.weights
+                x = device.tensor(np.asarray(obs, self.encoder.spec.dtype))[None]
+                full = device.numpy(self.encoder(x)[0])
+            v = full[self.columns] * self.weights
             self._memo[key] = v
         return v
 
@@ -79,9 +80,9 @@ def one_step_scales(
     """Mean ``|f_i(s_{t+1}) − f_i(s_t)|`` per column: makes one good primitive step worth ~1."""
     u, v = buffer.sample_pairs(n, rng, offset_lambda=0.0)
     with torch.no_grad():
-        diff = (encoder(torch.as_tensor(v)) - encoder(torch.as_tensor(u))).abs()
+        diff = (encoder(device.tensor(v)) - encoder(device.tensor(u))).abs()
     moved = diff.sum(1) > 0
-    scale = diff[moved].mean(0).numpy() if bool(moved.any()) else np.ones(diff.shape[1])
+    scale = device.numpy(diff[moved].mean(0)) if bool(moved.any()) else np.ones(diff.shape[1])
     return np.maximum(scale, 1e-6)
 
 
