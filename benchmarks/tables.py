@@ -72,9 +72,11 @@ TABLES: dict[str, Spec] = {
     "doorkey16_frontier": Spec(("doorkey16_frontier.csv",)),
     "doorkey16_grid_lash": Spec(("doorkey16_grid_lash.csv",)),
     "lavacrossing_s9n1": Spec(("presets_lavacrossing_s9n1.csv",)),
-    "keycorridor_s3r3": Spec(("presets_keycorridor_s3r3.csv",)),
+    "keycorridor_s3r3": Spec(
+        ("presets_keycorridor_s3r3.csv", "presets_keycorridor_s3r3_rnd_dceo.csv")
+    ),
     "unlockpickup": Spec(
-        ("presets_unlockpickup.csv", "presets_frontier.csv"),
+        ("presets_unlockpickup.csv", "presets_unlockpickup_rnd_dceo.csv", "presets_frontier.csv"),
         keep=lambda row: row["id"] == "MiniGrid-UnlockPickup-v0",
     ),
     "doorkey16_lash_defaults": Spec(("doorkey16_lash_defaults.csv",)),
