@@ -76,7 +76,12 @@ TABLES: dict[str, Spec] = {
         ("presets_keycorridor_s3r3.csv", "presets_keycorridor_s3r3_rnd_dceo.csv")
     ),
     "unlockpickup": Spec(
-        ("presets_unlockpickup.csv", "presets_unlockpickup_rnd_dceo.csv", "presets_frontier.csv"),
+        (
+            "presets_unlockpickup.csv",
+            "presets_unlockpickup_rnd_dceo.csv",
+            "presets_unlockpickup_dqn_total.csv",
+            "presets_frontier.csv",
+        ),
         keep=lambda row: row["id"] == "MiniGrid-UnlockPickup-v0",
     ),
     "doorkey16_lash_defaults": Spec(("doorkey16_lash_defaults.csv",)),
