@@ -107,3 +107,52 @@ def test_bad_worlds_are_one_line_errors_before_work(tmp_path: Path, args, messag
     lines = [line for line in out.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and message in lines[0], out.stderr
     assert not (tmp_path / "run" / "metrics.json").exists()
+
+
+def test_layouts_per_episode_discover_then_solve_on_held_out_layouts(tmp_path: Path) -> None:
+    """Discover on layouts 0-9, solve on 100-109 with that DAG; the runs record the pool and
+    evaluate labels it; a DAG of one fixed layout is refused on a pool."""
+    pool = [*GRID, "env.layout_seed=episode"]
+    out = lash(
+        "discover",
+        *pool,
+        "env.layout_range=[0,10]",
+        "levels=1",
+        *TINY,
+        "hydra.run.dir=run",
+        cwd=tmp_path,
+    )
+    assert out.returncode == 0, out.stderr
+    m = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert m["ground_truth"] is False and m["env"]["layout_range"] == [0, 10]
+    visited = (tmp_path / "run" / "level_1" / "eigenvectors.csv").read_text().splitlines()
+    assert visited[0].split(",")[7] == "layout"
+    assert len({row.split(",")[7] for row in visited[1:]}) > 1  # states of several layouts
+    held_out = [*pool, "env.layout_range=[100,110]", f"dag={tmp_path / 'run' / 'dag'}"]
+    out = lash("solve", *held_out, *TASK, "hydra.run.dir=solve", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    s = json.loads((tmp_path / "solve" / "metrics.json").read_text())
+    assert s["status"] == "complete" and s["env"]["layout_range"] == [100, 110]
+    rows = (tmp_path / "solve" / "visitation.csv").read_text().splitlines()[1:]
+    assert {int(r.split(",")[7]) for r in rows} <= set(range(100, 110))
+    out = lash(
+        "evaluate",
+        f"runs=[{tmp_path / 'solve'}]",
+        "figures=false",
+        "hydra.run.dir=eval",
+        cwd=tmp_path,
+    )
+    assert out.returncode == 0, out.stderr
+    assert "layouts 100–109 per episode" in (tmp_path / "eval" / "results.md").read_text()
+    fixed = lash("discover", *GRID, "levels=1", *TINY, "hydra.run.dir=fixed", cwd=tmp_path)
+    assert fixed.returncode == 0, fixed.stderr
+    out = lash(
+        "solve",
+        *pool,
+        f"dag={tmp_path / 'fixed' / 'dag'}",
+        *TASK,
+        "hydra.run.dir=x",
+        cwd=tmp_path,
+    )
+    assert out.returncode != 0
+    assert "env layout_seed is 0 in the DAG, 'episode' here" in out.stderr

@@ -100,9 +100,13 @@ class Discovery:
         self.graph = enumerate_states(cfg.env, cfg.quality.max_states)
         self.laplacian_matrix = None if self.graph is None else self.graph.sparse_laplacian()
         if self.graph is None:
+            why = (
+                f"draws a new layout every episode (seeds {list(cfg.env.layout_range or ())})"
+                if cfg.env.per_episode
+                else f"has more than quality.max_states={cfg.quality.max_states} reachable states"
+            )
             run.console.print(
-                f"{cfg.env.id or cfg.env.name} has more than quality.max_states="
-                f"{cfg.quality.max_states} reachable states: running without exact ground truth",
+                f"{cfg.env.id or cfg.env.name} {why}: running without exact ground truth",
                 soft_wrap=True,
             )
         self.model = OutcomeModel(env.obs_spec)  # every decision of every phase lands here

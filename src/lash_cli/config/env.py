@@ -8,7 +8,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Annotated, Any
 
-from lash_cli.config import Section, at_least, one_of
+from lash_cli.config import Rule, Section, at_least, one_of
 from lash_cli.core.errors import ConfigError
 
 ENV_NAMES = ("fourrooms", "doorkey", "minigrid")
@@ -33,10 +33,31 @@ FOURROOMS_SIZE = 19
 DOORKEY_MIN_SIZE = 5
 """MiniGrid's DoorKey fails to build below 5x5 (it draws the splitting wall from [2, size-2))."""
 
+EPISODE = "episode"
+"""``env.layout_seed=episode``: a new layout every episode, drawn from ``env.layout_range``."""
+
+MAX_LAYOUTS = 10_000
+"""The most layouts one ``env.layout_range`` holds: a pool generates each once when it is built
+(about a millisecond per layout), to size its state."""
+
 REFUSED = {
     "DynamicObstaclesEnv": "its obstacles move on every step, so its layout cannot be frozen",
 }
 """MiniGrid classes lash cannot run as one fixed MDP, with the reason."""
+
+
+def layout_seed() -> Rule:
+    return Rule(
+        f"an integer >= 0 or {EPISODE}",
+        lambda v: v == EPISODE or (isinstance(v, int) and not isinstance(v, bool) and v >= 0),
+    )
+
+
+def seed_range() -> Rule:
+    return Rule(
+        "[first, end): two seeds with 0 <= first < end",
+        lambda v: len(v) == 2 and 0 <= v[0] < v[1],
+    )
 
 
 @dataclass(frozen=True)
@@ -46,7 +67,8 @@ class EnvConfig(Section):
     name: Annotated[str, one_of(*ENV_NAMES)]
     id: str | None
     size: int | None
-    layout_seed: Annotated[int, at_least(0)]
+    layout_seed: Annotated[int | str, layout_seed()]
+    layout_range: Annotated[tuple[int, ...] | None, seed_range()]
     max_steps: Annotated[int | None, at_least(1)]
     random_start: bool
     task: str
@@ -56,6 +78,8 @@ class EnvConfig(Section):
     interactions: tuple[str, ...] | None
 
     def check(self, prefix: str) -> None:
+        if self.layout_seed == EPISODE:
+            self._check_episodes(prefix)
         if self.name == "minigrid":
             self._check_minigrid(prefix)
             return
@@ -91,6 +115,47 @@ class EnvConfig(Section):
             raise ConfigError(
                 f"{prefix}.obs=egocentric needs the agent's direction, which env=fourrooms's state "
                 "does not have: use env=minigrid env.id=MiniGrid-FourRooms-v0"
+            )
+
+    @property
+    def per_episode(self) -> bool:
+        """Whether every episode draws a new layout (``env.layout_seed=episode``)."""
+        return self.layout_seed == EPISODE
+
+    @property
+    def fixed_layout(self) -> int:
+        """The one layout's seed (a pool builds each of its layouts with its own)."""
+        if not isinstance(self.layout_seed, int):
+            raise ValueError(f"env.layout_seed={self.layout_seed}: no one layout")
+        return self.layout_seed
+
+    def _check_episodes(self, prefix: str) -> None:
+        if self.name != "minigrid":
+            raise ConfigError(
+                f"{prefix}.layout_seed={EPISODE} needs env=minigrid: env={self.name} is one "
+                f"fixed layout (e.g. env=minigrid {prefix}.id=MiniGrid-DoorKey-16x16-v0 "
+                f"{prefix}.obs=grid)"
+            )
+        if self.layout_range is None:
+            raise ConfigError(
+                f"{prefix}.layout_seed={EPISODE} needs {prefix}.layout_range=[first,end], the "
+                "seeds its layouts are drawn from"
+            )
+        first, end = self.layout_range
+        if end - first > MAX_LAYOUTS:
+            raise ConfigError(
+                f"{prefix}.layout_range=[{first},{end}] holds {end - first:,} layouts: at most "
+                f"{MAX_LAYOUTS:,} (e.g. [{first},{first + MAX_LAYOUTS}])"
+            )
+        if self.obs == "compact":
+            raise ConfigError(
+                f"{prefix}.layout_seed={EPISODE} needs an observation that shows the layout: "
+                f"{prefix}.obs=compact does not (use grid, egocentric or pixels)"
+            )
+        if self.random_start:
+            raise ConfigError(
+                f"{prefix}.random_start=true needs one layout's reachable states: with "
+                f"{prefix}.layout_seed={EPISODE} every episode starts at its layout's start"
             )
 
     def _check_minigrid(self, prefix: str) -> None:
@@ -135,7 +200,8 @@ class EnvConfig(Section):
                 "name": spec["name"],
                 "id": spec.get("id"),
                 "size": None if spec["name"] == "minigrid" else int(spec["size"]),
-                "layout_seed": int(spec["layout_seed"]),
+                "layout_seed": spec["layout_seed"],
+                "layout_range": spec.get("layout_range"),
                 "max_steps": int(spec["max_steps"]),
                 "random_start": False,
                 "task": spec.get("task") or TASKS[spec["name"]][0],

@@ -1,17 +1,21 @@
-"""MiniGrid worlds with a fixed layout: lash's own FourRooms and DoorKey (``minigrid_env``,
-LashEnv), any registered MiniGrid env (``world``, MiniGridWorld), their observations
+"""MiniGrid worlds: lash's own FourRooms and DoorKey (``minigrid_env``, LashEnv), any
+registered MiniGrid env with a fixed layout (``world``, MiniGridWorld) or a new layout per
+episode (``pool``, LayoutPool), their observations
 (``observe``), the reachable state graph (``graph``) and :func:`make_env`, which builds an env
 with everything it needs."""
 
 from __future__ import annotations
 
 from lash_cli.config.env import EnvConfig
+from lash_cli.envs.build import World, build_world
 from lash_cli.envs.graph import StateGraph, enumerate_states, visited_states
 from lash_cli.envs.minigrid_env import LashEnv
-from lash_cli.envs.world import MiniGridWorld, World, build_world
+from lash_cli.envs.pool import LayoutPool
+from lash_cli.envs.world import MiniGridWorld
 
 __all__ = [
     "LashEnv",
+    "LayoutPool",
     "MiniGridWorld",
     "StateGraph",
     "World",

@@ -12,7 +12,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from lash_cli.config.env import EnvConfig
-from lash_cli.envs.world import World, build_world
+from lash_cli.envs.build import World, build_world
 
 _TASK = {"fourrooms": "reach_goal", "doorkey": "open_door", "minigrid": "reward"}
 """A task per env name: the graph ignores it, so one value keys the cache."""
@@ -89,7 +89,10 @@ def enumerate_states(cfg: EnvConfig, max_states: int | None = None) -> StateGrap
     """The reachable state graph of cfg's layout, or None when it has more than max_states
     states. Cached on the fields that change the graph or its observations; each call returns
     its own copy, so callers may mutate it. A state where discovery's episode ends (lava, a
-    wrong object) is absorbing: every action leaves it where it is."""
+    wrong object) is absorbing: every action leaves it where it is. None for a pool of layouts
+    (``env.layout_seed=episode``): it has no one start to search from."""
+    if cfg.per_episode:
+        return None
     key = cfg.replace(max_steps=None, random_start=False, task=_TASK[cfg.name])
     graph = _enumerate(key, max_states)
     return None if graph is None else graph.copy()

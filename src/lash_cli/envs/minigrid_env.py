@@ -112,7 +112,7 @@ class LashEnv(FrozenWorld):
         state instead of regenerating (MiniGrid's reset costs as much as ~100 of our steps): only
         the agent, the key and the door ever change, and set_state restores all three."""
         mg = self._mg
-        mg.reset(seed=self.cfg.layout_seed)
+        mg.reset(seed=self.cfg.fixed_layout)
         x, y = mg.agent_pos
         mg.agent_pos = (int(x), int(y))
         mg.agent_dir = int(mg.agent_dir)

@@ -28,7 +28,6 @@ from lash_cli.config.env import EnvConfig
 from lash_cli.core.errors import ConfigError
 from lash_cli.core.spaces import ObsSpec
 from lash_cli.envs.base import FrozenWorld
-from lash_cli.envs.minigrid_env import LashEnv
 from lash_cli.envs.observe import Code, Layout, Scene, make_observer
 
 DIRECTIONS = ("right", "down", "left", "up")
@@ -45,7 +44,7 @@ def _door_state(door: Door) -> int:
     return 0 if door.is_open else (2 if door.is_locked else 1)
 
 
-def _objects(mg: MiniGridEnv) -> tuple[list[Door], list[tuple[int, int]], list[WorldObj]]:
+def layout_objects(mg: MiniGridEnv) -> tuple[list[Door], list[tuple[int, int]], list[WorldObj]]:
     """The doors, their cells and the carriable objects of the layout, box contents included,
     in grid order (x, then y)."""
     doors: list[Door] = []
@@ -87,11 +86,11 @@ class MiniGridWorld(FrozenWorld):
         mg = gym.make(cfg.id, disable_env_checker=True).unwrapped
         assert isinstance(mg, MiniGridEnv)
         self._mg = mg
-        mg.reset(seed=cfg.layout_seed)
+        mg.reset(seed=cfg.fixed_layout)
         mg.max_steps = cfg.max_steps if cfg.max_steps is not None else int(mg.max_steps)
         self._episode_length = int(mg.max_steps)
         mg.gen_obs = lambda: None  # type: ignore[method-assign]
-        self._doors, self._door_cells, self._movables = _objects(mg)
+        self._doors, self._door_cells, self._movables = layout_objects(mg)
         self._index = {id(o): i for i, o in enumerate(self._movables)}
         self._codes: list[Code] = [o.encode() for o in self._movables]
         self.layout = Layout(mg, [*self._doors, *self._movables])
@@ -185,6 +184,15 @@ class MiniGridWorld(FrozenWorld):
         if code[0] != OBJECT_TO_IDX[kind]:
             return False
         return "_" not in what or code[1] == COLOR_TO_IDX[what.rsplit("_", 1)[0]]
+
+    @property
+    def door_cells(self) -> list[tuple[int, int]]:
+        return self._door_cells
+
+    @property
+    def codes(self) -> list[Code]:
+        """Each carriable object's MiniGrid code, in state order."""
+        return self._codes
 
     @property
     def minigrid(self) -> MiniGridEnv:
@@ -365,20 +373,3 @@ class MiniGridWorld(FrozenWorld):
             "obs_spec": self.obs_spec.to_dict(),
             "obs_dim": self.obs_dim,
         }
-
-
-World = LashEnv | MiniGridWorld
-"""Every env lash runs; both have a tabular state, `obs_of`, `set_state`, `transition` and
-`spec_dict`."""
-
-
-def build_world(
-    cfg: EnvConfig,
-    *,
-    reward_free: bool,
-    seed: int | None = None,
-    start_states: list[tuple[int, ...]] | None = None,
-) -> World:
-    """The env class for cfg: lash's own FourRooms and DoorKey, or any MiniGrid id."""
-    cls = MiniGridWorld if cfg.name == "minigrid" else LashEnv
-    return cls(cfg, reward_free=reward_free, seed=seed, start_states=start_states)

@@ -19,8 +19,8 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
+from lash_cli.envs.build import World  # noqa: E402
 from lash_cli.envs.graph import StateGraph  # noqa: E402
-from lash_cli.envs.world import World  # noqa: E402
 
 OBJECTS = {2: "wall", 4: "door", 5: "key", 6: "ball", 7: "box", 8: "goal", 9: "lava"}
 """MiniGrid's object codes that a figure draws."""
@@ -96,16 +96,22 @@ class WorldMap:
 
 
 def _panels(graph: StateGraph) -> list[tuple[str, np.ndarray]]:
-    """(title, boolean mask over states) per panel: split by what the agent carries."""
+    """(title, boolean mask over states) per panel: split by what the agent carries. Of a pool
+    of layouts only the start state's layout is drawn (the one :class:`WorldMap` shows)."""
+    shown, layout = np.ones(graph.n_states, bool), ""
+    if "layout" in graph.fields:
+        column = graph.table()[:, graph.fields.index("layout")]
+        shown, layout = column == column[graph.start], f"layout {column[graph.start]}"
     for field, (empty, full) in (
         ("has_key", ("without key", "with key")),
         ("carrying", ("carrying nothing", "carrying an object")),
     ):
         if field in graph.fields:
             k = graph.table()[:, graph.fields.index(field)]
-            if (k > 0).any():
-                return [(empty, k == 0), (full, k > 0)]
-    return [("", np.ones(graph.n_states, bool))]
+            if (k[shown] > 0).any():
+                named = [f"{layout}, {n}" if layout else n for n in (empty, full)]
+                return [(named[0], shown & (k == 0)), (named[1], shown & (k > 0))]
+    return [(layout, shown)]
 
 
 def cell_grid(

@@ -68,6 +68,9 @@ def env_label(m: dict[str, Any], pooled: bool = False) -> str:
     e = m.get("env", {})
     size = f"-{e.get('size')}" if e.get("name") == "doorkey" else ""
     layout = f" layout {e.get('layout_seed')}" if e.get("layout_seed") else ""
+    if e.get("layout_seed") == "episode":
+        first, end = e["layout_range"]
+        layout = f" layouts {first}–{end - 1} per episode"
     layout = " (pooled layouts)" if pooled else layout
     seen = f" ({e['obs']})" if e.get("obs", "compact") != "compact" else ""
     name = e.get("id") or e.get("name")

@@ -14,7 +14,7 @@ import numpy as np
 
 from lash_cli.buffers import TrajectoryBuffer
 from lash_cli.core.decisions import DecisionHook, Outcome
-from lash_cli.envs.world import World
+from lash_cli.envs.build import World
 from lash_cli.skills.dag import SkillDAG
 
 

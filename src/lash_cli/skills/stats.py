@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from lash_cli.core.spaces import ObsSpec
-from lash_cli.envs.world import World
+from lash_cli.envs.build import World
 from lash_cli.skills.dag import Skill, SkillDAG
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.model import OutcomeModel
@@ -85,10 +85,10 @@ def _object_effects(
     carry = fields.index("carrying")
     doors = [i for i, f in enumerate(fields) if f.startswith("door")]
     empty = [k for k, st in enumerate(starts) if st[carry] == 0]
-    closed = [k for k, st in enumerate(starts) if any(st[i] != 0 for i in doors)]
+    closed = [k for k, st in enumerate(starts) if any(st[i] > 0 for i in doors)]
 
-    def opened(k: int) -> bool:
-        return any(starts[k][i] != 0 and ends[k][i] == 0 for i in doors)
+    def opened(k: int) -> bool:  # a door state: 0 open, 1 closed, 2 locked, -1 none (a pool)
+        return any(starts[k][i] > 0 and ends[k][i] == 0 for i in doors)
 
     return {
         "picks_up": float(np.mean([ends[k][carry] > 0 for k in empty])) if empty else float("nan"),
