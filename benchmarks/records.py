@@ -15,7 +15,7 @@ import csv
 import json
 from pathlib import Path
 
-ENV_FIELDS = ("id", "obs", "size", "layout_seed", "max_steps", "task")
+ENV_FIELDS = ("id", "obs", "size", "layout_seed", "max_steps", "task", "layout_range")
 RUN_FIELDS = ("command", "method", "levels", "actions", "seed", "budget")
 DISCOVERY_FIELDS = ("purpose", "hierarchy", "learner", "explorer")
 RESULT_FIELDS = (

@@ -84,6 +84,7 @@ TABLES: dict[str, Spec] = {
         ),
         keep=lambda row: row["id"] == "MiniGrid-UnlockPickup-v0",
     ),
+    "obstructedmaze_1dl": Spec(("presets_obstructedmaze_1dl.csv",)),
     "doorkey16_lash_defaults": Spec(("doorkey16_lash_defaults.csv",)),
     # DoorKey-16 over layouts 0-4: layout 0's LaSH and frontier rows are the first seeds of
     # their 10-seed records, so every layout has the same seeds
@@ -228,7 +229,7 @@ def _value(text: str) -> Any:
 def metrics(row: dict[str, str]) -> dict[str, Any]:
     """The part of a run's metrics.json that `lash evaluate`'s table reads."""
     v = {k: _value(x) for k, x in row.items()}
-    env = {k: v.get(k) for k in ("id", "size", "layout_seed", "max_steps", "task")}
+    env = {k: v.get(k) for k in ("id", "size", "layout_seed", "max_steps", "task", "layout_range")}
     env.update(name=v["env"], obs=v.get("obs") or "compact")
     first = v["first_success_step"]
     discovery = {k: v[k] for k in ("purpose", "hierarchy") if v.get(k) is not None}
