@@ -247,19 +247,25 @@ SKILL_LEARNERS = {
 """Discover runs with explorer=latent on doorkey16_short (metrics in results/discover/)."""
 
 
-def skill_optimality() -> str:
+LAYOUT_LEARNERS = {
+    "timed, the run's experience, 1 per decision": "doorkey8_layouts_timed",
+}
+"""Discover runs with explorer=latent on doorkey8_layouts' training layouts 0-999."""
+
+
+def skill_optimality(learners: dict[str, str] = SKILL_LEARNERS) -> str:
     """Discover's own skill stats (metrics.json), per learner and level: optimality over the
     level's 4 skills and the seeds, and the share of starts its best skill picks up the key
     from / opens the door from (among starts without)."""
     rows = []
-    for label, prefix in SKILL_LEARNERS.items():
+    for label, prefix in learners.items():
         runs = sorted((RESULTS / "discover").glob(f"{prefix}_seed*.json"))
         levels = [json.loads(r.read_text())["levels"] for r in runs]
         for lv in range(len(levels[0]) if levels else 0):
             skills = [s for run in levels for s in run[lv]["skills"]]
             opt = [s["optimality"] for s in skills]
             best = [
-                [max(s[k] for s in run[lv]["skills"]) for run in levels]
+                [max(s.get(k, s.get("picks_up")) for s in run[lv]["skills"]) for run in levels]
                 for k in ("picks_up_key", "opens_door")
             ]
             rows.append(
@@ -308,6 +314,7 @@ BENCH_TABLES: dict[str, Callable[[], str]] = {
     "skill_heads": skill_heads,
     "skill_heads_offline": skill_heads_offline,
     "skill_optimality": skill_optimality,
+    "skill_optimality_layouts": lambda: skill_optimality(LAYOUT_LEARNERS),
     "env_speed": env_speed,
     "laplacian_obs": laplacian_obs,
     "discover_presets": discover_presets,

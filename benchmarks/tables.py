@@ -85,6 +85,7 @@ TABLES: dict[str, Spec] = {
         keep=lambda row: row["id"] == "MiniGrid-UnlockPickup-v0",
     ),
     "obstructedmaze_1dl": Spec(("presets_obstructedmaze_1dl.csv",)),
+    "doorkey8_layouts": Spec(("doorkey8_layouts.csv",)),
     "doorkey16_lash_defaults": Spec(("doorkey16_lash_defaults.csv",)),
     # DoorKey-16 over layouts 0-4: layout 0's LaSH and frontier rows are the first seeds of
     # their 10-seed records, so every layout has the same seeds
