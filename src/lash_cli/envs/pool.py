@@ -133,11 +133,6 @@ class LayoutPool(FrozenWorld):
         return self._current.layout
 
     @property
-    def layout_seed(self) -> int:
-        """The seed of the layout in play."""
-        return self._layout
-
-    @property
     def start_state(self) -> tuple[int, ...]:  # type: ignore[override]
         return self._pooled(self._current.start_state, self._layout)
 
