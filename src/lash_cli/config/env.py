@@ -37,8 +37,8 @@ EPISODE = "episode"
 """``env.layout_seed=episode``: a new layout every episode, drawn from ``env.layout_range``."""
 
 MAX_LAYOUTS = 10_000
-"""The most layouts one ``env.layout_range`` holds: a pool generates each once when it is built
-(about a millisecond per layout), to size its state."""
+"""The most layouts one ``env.layout_range`` holds: a pool generates each once when it is built,
+to size its state."""
 
 REFUSED = {
     "DynamicObstaclesEnv": "its obstacles move on every step, so its layout cannot be frozen",

@@ -45,7 +45,7 @@ def _counts(env_id: str, first: int, end: int) -> tuple[int, int]:
 
 class LayoutPool(FrozenWorld):
     """MiniGrid layouts ``env.layout_range`` drawn per episode; one built world per seed drawn,
-    kept for the run (a layout is a few tens of KB)."""
+    kept for the run."""
 
     def __init__(
         self,
