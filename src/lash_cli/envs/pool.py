@@ -178,8 +178,7 @@ class LayoutPool(FrozenWorld):
         """A new episode: a layout drawn uniformly from the range, at its start."""
         layout = int(self.np_random.integers(self.first, self.end))
         self._current, self._layout = self.world(layout), layout
-        self._current._restore_start()
-        self._current._steps = 0
+        self._current._restore_start()  # its step counter is set from the pool's on each step
 
     def step(
         self, action: int | np.integer[Any]
