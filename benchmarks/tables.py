@@ -84,7 +84,9 @@ TABLES: dict[str, Spec] = {
         ),
         keep=lambda row: row["id"] == "MiniGrid-UnlockPickup-v0",
     ),
-    "obstructedmaze_1dl": Spec(("presets_obstructedmaze_1dl.csv",)),
+    "obstructedmaze_1dl": Spec(
+        ("presets_obstructedmaze_1dl.csv", "presets_obstructedmaze_1dl_rnd_dceo.csv")
+    ),
     "doorkey8_layouts": Spec(("doorkey8_layouts.csv",)),
     "doorkey16_lash_defaults": Spec(("doorkey16_lash_defaults.csv",)),
     # DoorKey-16 over layouts 0-4: layout 0's LaSH and frontier rows are the first seeds of
