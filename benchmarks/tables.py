@@ -87,6 +87,10 @@ TABLES: dict[str, Spec] = {
     "obstructedmaze_1dl": Spec(
         ("presets_obstructedmaze_1dl.csv", "presets_obstructedmaze_1dl_rnd_dceo.csv")
     ),
+    "multiroom_n4s5": Spec(
+        ("presets_multiroom_n4s5.csv", "presets_frontier.csv"),
+        keep=lambda row: row["id"] == "MiniGrid-MultiRoom-N4-S5-v1",
+    ),
     "doorkey8_layouts": Spec(("doorkey8_layouts.csv",)),
     "doorkey16_lash_defaults": Spec(("doorkey16_lash_defaults.csv",)),
     # DoorKey-16 over layouts 0-4: layout 0's LaSH and frontier rows are the first seeds of
