@@ -74,7 +74,8 @@ def test_every_command_and_preset_validates(command, preset):
             assert run.env.name == cfg.env.name
             assert run.env.name in ("doorkey", "minigrid")
             if run.env.name == "minigrid":
-                assert run.env.id.startswith("MiniGrid-") and run.env.obs == "grid"
+                assert run.env.id.startswith("MiniGrid-")
+                assert run.env.obs == ("egocentric" if "egocentric" in preset else "grid")
         if choice:
             assert run.method == choice
 
