@@ -253,6 +253,15 @@ LAYOUT_LEARNERS = {
 """Discover runs with explorer=latent on doorkey8_layouts' training layouts 0-999."""
 
 
+EGOCENTRIC_LEARNERS = {
+    "timed, the run's experience, 1 per decision": "doorkey16_egocentric_timed",
+    "timed, explorer=random (the uniform walk over the DAG)": "doorkey16_egocentric_random",
+    "planned (the default), tables keyed by the view": "doorkey16_egocentric_planned",
+}
+"""Discover runs on doorkey16_egocentric: the deep path (explorer=latent unless named), and the
+defaults, whose tables are keyed by the view."""
+
+
 def skill_optimality(learners: dict[str, str] = SKILL_LEARNERS) -> str:
     """Discover's own skill stats (metrics.json), per learner and level: optimality over the
     level's 4 skills and the seeds, and the share of starts its best skill picks up the key
@@ -315,6 +324,7 @@ BENCH_TABLES: dict[str, Callable[[], str]] = {
     "skill_heads_offline": skill_heads_offline,
     "skill_optimality": skill_optimality,
     "skill_optimality_layouts": lambda: skill_optimality(LAYOUT_LEARNERS),
+    "skill_optimality_egocentric": lambda: skill_optimality(EGOCENTRIC_LEARNERS),
     "env_speed": env_speed,
     "laplacian_obs": laplacian_obs,
     "discover_presets": discover_presets,

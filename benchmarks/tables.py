@@ -203,6 +203,20 @@ TABLES: dict[str, Spec] = {
             else ""
         ),
     ),
+    # doorkey16_grid's MDP through the egocentric view (aliased): the deep path against the
+    # defaults (tables keyed by the view) and the baselines on the same view
+    "doorkey16_egocentric": Spec(
+        (
+            "doorkey16_egocentric.csv",
+            "doorkey16_egocentric_tables.csv",
+            "doorkey16_egocentric_random_explorer.csv",
+        ),
+        variant=lambda name, row: (
+            f"explorer={row['explorer']}, skills.learner={row['learner']}"
+            if row["method"] == "lash"
+            else ""
+        ),
+    ),
     "doorkey16_hierarchy_layouts": Spec(
         ("doorkey16_hierarchy_layouts.csv", "doorkey16_lash_defaults.csv", "doorkey16_layouts.csv"),
         keep=lambda row: int(row["seed"]) < 2 and row["method"] == "lash" and row["levels"] == "3",
