@@ -8,7 +8,10 @@
 # Usage: benchmarks/task_table.sh            then: python benchmarks/task_table.py
 # Subsets: ENVS="doorkey16_short" METHODS="lash lash_l1 lash_random_walk" SEEDS="0 1 2"
 # A baseline name with _total (dqn_total, ...) runs it at LaSH's total env steps: the budget plus
-# the discovery steps of the same seed's DAG (equal_total=).
+# the discovery steps of the same seed's DAG (equal_total=). TOTALS=<records.csv> takes those
+# steps from the committed records of the same seed's LaSH run instead (its pretrain_env_steps,
+# the row whose path is <task>/lash/seed<s>, or lash/seed<s> in a CSV of one task), so no DAG is
+# made for them.
 # DISCOVER="skills.learner=dqn" adds overrides to every discover run; TASKS="doorkey16_goal"
 # keeps only those task presets (DAGs are still made for their env). LAYOUTS="0 1 2 3 4" runs every
 # env preset on each env.layout_seed, in folders .../layout<L>/... (unset: the preset's own layout).
@@ -21,12 +24,26 @@ METHODS=${METHODS:-"lash lash_l1 lash_random_walk random dqn rnd dceo"}
 DISCOVER=${DISCOVER:-""}
 TASKS=${TASKS:-""}
 LAYOUTS=${LAYOUTS:-""}
+TOTALS=${TOTALS:-""}
 JOBS=${JOBS:-$(nproc)}
 COMMON="progress=false"
 
 wanted() { [[ " $METHODS " == *" $1 "* ]]; }
 # a DAG per seed only when a method uses one (LaSH's rows, or a baseline at equal total steps)
-needs_dag() { [[ " $METHODS " == *" lash"* || " $METHODS " == *"_total "* ]]; }
+needs_dag() { [[ " $METHODS " == *" lash"* || ( -z $TOTALS && " $METHODS " == *"_total "* ) ]]; }
+
+# what a baseline at equal total steps is given: the seed's DAG, or its LaSH run's discovery steps
+total_of() {
+  [[ -n $TOTALS ]] || { echo "$ROOT/dags/$1/seed$3/dag"; return; }
+  python3 - "$TOTALS" "$2/lash/seed$3" "${1#"${1%%/*}"}/lash/seed$3" <<'PY'
+import csv, sys
+records, path, within = sys.argv[1], sys.argv[2], sys.argv[3].lstrip("/")
+rows = list(csv.DictReader(open(records)))
+steps = [r["pretrain_env_steps"] for r in rows if r["path"] == path]
+steps = steps or [r["pretrain_env_steps"] for r in rows if r["path"] == within]
+sys.exit(f"TOTALS={records}: no one LaSH run {path}") if len(steps) != 1 else print(steps[0])
+PY
+}
 
 jobs() {
   # Each env's DAGs, then its tasks: a solve job of seed s starts long after DAG s is done.
@@ -50,7 +67,10 @@ jobs() {
         wanted lash_random_walk && echo "$ROOT/$exp$at/lash_random_walk/seed$s solve experiment=$exp$lay seed=$s $dag solve.mode=random_walk"
         for b in random frontier dqn rnd dceo; do
           wanted $b && echo "$ROOT/$exp$at/$b/seed$s baseline experiment=$exp$lay seed=$s baseline=$b"
-          wanted ${b}_total && echo "$ROOT/$exp$at/${b}_total/seed$s baseline experiment=$exp$lay seed=$s baseline=$b equal_total=$ROOT/dags/$env$at/seed$s/dag"
+          if wanted ${b}_total; then
+            total=$(total_of "$env$at" "$exp$at" "$s") || exit 1
+            echo "$ROOT/$exp$at/${b}_total/seed$s baseline experiment=$exp$lay seed=$s baseline=$b equal_total=$total"
+          fi
         done
       done
     done
@@ -71,7 +91,7 @@ run_one() {
   dir=$1; shift
   if complete "$dir"; then echo "skip $dir"; return 0; fi
   for arg in "$@"; do  # a task run waits for its DAG's discover run to finish all its levels
-    [[ $arg == dag=* || $arg == equal_total=* ]] || continue
+    [[ $arg == dag=* || $arg == equal_total=*/* ]] || continue
     discover=$(dirname "${arg#*=}")
     until complete "$discover"; do
       if grep -qs '"status": "\(failed\|interrupted\)"' "$discover/metrics.json"; then

@@ -13,7 +13,8 @@ command: baseline
 seed: 0                    # agent seed: network init, ε-greedy, replay sampling
 budget: 100000             # primitive env steps of the task phase
 equal_total: null          # a DAG (as solve's dag=): budget += its discovery env steps, so the
-                           # baseline gets as many env steps as LaSH spent discovering and solving
+                           # baseline gets as many env steps as LaSH spent discovering and solving;
+                           # or those discovery steps as a number (a LaSH run's pretrain_env_steps)
 torch_threads: 1
 device: cpu                # cpu | auto (CUDA when torch sees one, else cpu) | cuda | cuda:N: where networks and updates run
 progress: true

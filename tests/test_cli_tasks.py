@@ -197,6 +197,32 @@ def test_equal_total_gives_a_baseline_the_dags_discovery_steps(run_lash, tmp_pat
     assert out.returncode == 2 and "env size is 6 in the DAG, 7 here" in out.stderr
 
 
+def test_equal_total_takes_the_discovery_steps_as_a_number(run_lash, tmp_path, dag):
+    """A DAG no longer at hand: its discovery steps given directly make the same budget."""
+    discovery = json.loads((dag / "manifest.json").read_text())["env_steps"]
+    for name, spec in (("dag", str(dag)), ("number", str(discovery))):
+        out = run_lash(
+            "baseline",
+            "baseline=random",
+            *TINY_TASK,
+            f"equal_total={spec}",
+            f"hydra.run.dir={name}",
+        )
+        assert out.returncode == 0, out.stderr
+    by_dag, by_number = (
+        json.loads((tmp_path / n / "metrics.json").read_text()) for n in ("dag", "number")
+    )
+    assert by_number["equal_total"] == {"dag": None, "discovery_env_steps": discovery}
+    for key in ("budget", "env_steps", "first_success_step", "final_success_rate"):
+        assert by_number[key] == by_dag[key], key
+    for bad, message in (
+        ("-1", "equal_total=-1 is invalid: must be a DAG folder or a number"),
+        ("1.5", "equal_total=1.5 is invalid: must be a string or an integer"),
+    ):
+        out = run_lash("baseline", "baseline=random", *TINY_TASK, f"equal_total={bad}")
+        assert out.returncode == 2 and message in out.stderr, out.stderr
+
+
 def test_options_with_an_empty_dag_is_refused(run_lash, tmp_path):
     from lash_cli.config.env import EnvConfig
     from lash_cli.envs import make_env

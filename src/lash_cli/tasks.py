@@ -132,8 +132,11 @@ def first_metrics(
         "pretrain_env_steps": pretrain,
         "discovery": None if cfg.dag is None else discovery_of(cfg.dag),
         "equal_total": None
-        if cfg.equal_total is None
-        else {"dag": str(cfg.equal_total), "discovery_env_steps": cfg.discovery_steps},
+        if cfg.equal_total_spec is None
+        else {
+            "dag": None if cfg.equal_total is None else str(cfg.equal_total),
+            "discovery_env_steps": cfg.discovery_steps,
+        },
     }
 
 

@@ -106,6 +106,12 @@ def _convert(key: str, value: Any, hint: Any) -> Any:
     base = next((a for a in args if a is not type(None)), hint) if optional else hint
     if value is None and optional:
         return None
+    kinds = [a for a in args if a is not type(None)] if optional else []
+    if len(kinds) > 1:  # ``str | int | None``: whichever of them the value is
+        if any(isinstance(value, k) and not isinstance(value, bool) for k in kinds):
+            return value
+        named = " or ".join(_TYPE_NAMES[k] for k in kinds)
+        raise ConfigError(f"{key}={value!r} is invalid: must be {named} or null")
     if typing.get_origin(base) is tuple and typing.get_args(base)[0] is str:
         if isinstance(value, str) or not isinstance(value, Sequence):
             raise ConfigError(f"{key}={value!r} is invalid: must be a list")

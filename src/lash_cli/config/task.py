@@ -55,7 +55,7 @@ class SolveCommand(TaskCommand):
 @dataclass(frozen=True)
 class BaselineCommand(TaskCommand):
     baseline: BaselineConfig
-    equal_total: str | None
+    equal_total: str | int | None
 
 
 @dataclass(frozen=True)
@@ -78,9 +78,10 @@ class TaskRunConfig:
     dag_levels: int | None = None
     rnd: RNDConfig | None = None
     dceo: DCEOConfig | None = None
-    equal_total_spec: str | None = None
+    equal_total_spec: str | int | None = None
     equal_total: Path | None = None
-    """The DAG whose discovery env steps ``budget`` includes (baselines at equal total steps)."""
+    """The DAG whose discovery env steps ``budget`` includes (baselines at equal total steps;
+    None where ``equal_total`` gave the steps as a number)."""
     discovery_steps: int = 0
 
     @classmethod

@@ -62,9 +62,17 @@ def fitting_dag(cfg: TaskRunConfig, spec: str, key: str = "dag") -> tuple[Path, 
     return folder, manifest
 
 
-def equal_total(cfg: TaskRunConfig, spec: str) -> TaskRunConfig:
+def equal_total(cfg: TaskRunConfig, spec: str | int) -> TaskRunConfig:
     """A baseline at the total env steps of LaSH on that DAG: its discovery steps plus the same
-    task budget (the DAG must come from the baseline's MDP)."""
+    task budget (the DAG must come from the baseline's MDP). A number is those discovery steps
+    themselves, for a DAG that is no longer at hand (a LaSH run's ``pretrain_env_steps``)."""
+    if isinstance(spec, int):
+        if spec < 0:
+            raise ConfigError(
+                f"equal_total={spec} is invalid: must be a DAG folder or a number of "
+                "discovery env steps >= 0"
+            )
+        return cfg.replace(discovery_steps=spec, budget=cfg.budget + spec)
     folder, manifest = fitting_dag(cfg, spec, "equal_total")
     steps = manifest.get("env_steps")
     if not isinstance(steps, int) or isinstance(steps, bool):
