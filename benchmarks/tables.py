@@ -73,7 +73,11 @@ TABLES: dict[str, Spec] = {
     "doorkey16_grid_lash": Spec(("doorkey16_grid_lash.csv",)),
     "lavacrossing_s9n1": Spec(("presets_lavacrossing_s9n1.csv",)),
     "keycorridor_s3r3": Spec(
-        ("presets_keycorridor_s3r3.csv", "presets_keycorridor_s3r3_rnd_dceo.csv")
+        (
+            "presets_keycorridor_s3r3.csv",
+            "presets_keycorridor_s3r3_rnd_dceo.csv",
+            "presets_keycorridor_s3r3_dqn_total.csv",
+        )
     ),
     "unlockpickup": Spec(
         (
@@ -85,10 +89,18 @@ TABLES: dict[str, Spec] = {
         keep=lambda row: row["id"] == "MiniGrid-UnlockPickup-v0",
     ),
     "obstructedmaze_1dl": Spec(
-        ("presets_obstructedmaze_1dl.csv", "presets_obstructedmaze_1dl_rnd_dceo.csv")
+        (
+            "presets_obstructedmaze_1dl.csv",
+            "presets_obstructedmaze_1dl_rnd_dceo.csv",
+            "presets_obstructedmaze_1dl_dqn_total.csv",
+        )
     ),
     "multiroom_n4s5": Spec(
-        ("presets_multiroom_n4s5.csv", "presets_frontier.csv"),
+        (
+            "presets_multiroom_n4s5.csv",
+            "presets_multiroom_n4s5_rnd_dceo.csv",
+            "presets_frontier.csv",
+        ),
         keep=lambda row: row["id"] == "MiniGrid-MultiRoom-N4-S5-v1",
     ),
     "doorkey8_layouts": Spec(("doorkey8_layouts.csv",)),
