@@ -17,7 +17,7 @@ from pathlib import Path
 
 ENV_FIELDS = ("id", "obs", "size", "layout_seed", "max_steps", "task", "layout_range")
 RUN_FIELDS = ("command", "method", "levels", "actions", "seed", "budget")
-DISCOVERY_FIELDS = ("purpose", "hierarchy", "learner", "explorer")
+DISCOVERY_FIELDS = ("purpose", "hierarchy", "learner", "reward_unit", "explorer")
 RESULT_FIELDS = (
     "success",
     "first_success_step",

@@ -37,6 +37,7 @@ skills:
   memory: run              # run: planned plans on every outcome the run saw (frozen nodes' outcomes stay true), dqn and timed replay every decision the run made, exploration included | level: only this level's | phase: dqn, timed: only the skill phase's own decisions
   purpose: laplacian       # laplacian: the learned eigenvectors | random: an untrained encoder's outputs (same architecture, seed and scaling) | position: the Laplacian of the agent's x, y alone (env.obs=compact)
   hierarchy: dag           # dag: a level's skills act over primitives ∪ earlier skills | flat: over primitives only (no composition)
+  reward_unit: decision    # dqn, timed: a level-l skill's reward in units of L^(l-1) good primitive steps (its longest decision), so the critic's Huber loss fits every level | step: one unit per good primitive step at every level (before)
 
 # The off-policy learner's settings for skills (conf/agent/dqn.yaml), where skills differ from
 # tasks. A skill acts for option_length decisions: a short horizon (γ=0.9) matches that and

@@ -87,6 +87,7 @@ def test_solve_and_evaluate_name_the_ablation(dags, tmp_path):
         "purpose": "random",
         "hierarchy": "dag",
         "learner": "planned",
+        "reward_unit": "decision",
         "explorer": "frontier",
     }
     out = lash(
@@ -118,3 +119,23 @@ def test_dqn_skills_replay_what_skills_memory_says(tmp_path, memory, stored):
     state = read_checkpoint(tmp_path / "r" / "checkpoint.safetensors")
     assert state["experience"]["position"][1] == stored
     assert len(state["experience"]["action"]) == stored
+
+
+def test_timed_skills_reward_a_level_in_units_of_its_longest_decision(tmp_path):
+    """skills.reward_unit=decision divides level l's eigen-purpose by L^(l-1) more than step
+    does, and only there: level 1, and the planned learner, are the same."""
+    timed = ["skills.learner=timed", "option_length=3"]
+    scales = {}
+    for unit in ("decision", "step"):
+        dag = load_dag(discover(tmp_path, unit, *timed, f"skills.reward_unit={unit}"))
+        by_level = [[s.reward_scale for s in dag.skills if s.level == lv] for lv in (1, 2)]
+        scales[unit] = np.array(by_level)
+        # kept in the DAG, so Alg. 2's skill values stay in one-step units at every level
+        assert [s.reward_unit for s in dag.skills] == [1.0] * 4 + [
+            3.0 if unit == "decision" else 1.0
+        ] * 4
+    assert np.allclose(scales["decision"][0], scales["step"][0])
+    assert np.allclose(scales["decision"][1], 3 * scales["step"][1])
+    planned = load_dag(discover(tmp_path, "planned", "option_length=3", "skills.reward_unit=step"))
+    default = load_dag(discover(tmp_path, "planned_decision", "option_length=3"))
+    assert [s.reward_scale for s in planned.skills] == [s.reward_scale for s in default.skills]

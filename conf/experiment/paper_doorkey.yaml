@@ -22,5 +22,6 @@ option_length: 5
 skills:
   learner: dqn
   memory: phase  # each level's skills learn from their own skill phase's decisions
+  reward_unit: step  # one unit per good primitive step at every level, as the paper's reward
 agent:
   train_freq: 4  # Nature DQN's

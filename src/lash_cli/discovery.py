@@ -40,7 +40,12 @@ from lash_cli.skills.learner import (
 )
 from lash_cli.skills.model import OutcomeModel
 from lash_cli.skills.planner import PlannedSkills
-from lash_cli.skills.purpose import EigenPurpose, choose_eigenvectors, one_step_scales
+from lash_cli.skills.purpose import (
+    EigenPurpose,
+    choose_eigenvectors,
+    one_step_scales,
+    reward_unit,
+)
 from lash_cli.skills.stats import skill_stats
 from lash_cli.skills.storage import load_dag, save_dag
 
@@ -63,7 +68,7 @@ def discover(cfg: DiscoverConfig, run: Run, config: dict[str, Any]) -> SkillDAG:
             loop.stage = f"level {level} laplacian"
             encoder, laplacian = d.fit_laplacian(level)
             clock.append(time.time())
-            purposes = d.choose_purposes(encoder)
+            purposes = d.choose_purposes(encoder, level)
             loop.stage = f"level {level} skills"
             learned = d.learn_skills(level, purposes.purpose)
             clock.append(time.time())
@@ -222,9 +227,11 @@ class Discovery:
         self.run.log("laplacian/overlap", scores.get("overlap_4", np.nan), level)
         return encoder, {"training": stats, "quality": scores}
 
-    def choose_purposes(self, encoder: Encoder) -> Purposes:
+    def choose_purposes(self, encoder: Encoder, level: int) -> Purposes:
         """Alg. 3: eigenvectors 2, 3, ... with both signs, skipping those too correlated with
-        one a DAG skill already follows, each scaled so a good primitive step earns ~1."""
+        one a DAG skill already follows, each scaled so a good primitive step earns ~1, or
+        (:func:`~lash_cli.skills.purpose.reward_unit`) a good decision of the level's longest
+        nodes."""
         cfg = self.cfg
         sample = self.trajectories.sample_states(4096, self.rng)
         f_sample = encoder.embed(sample)
@@ -234,6 +241,7 @@ class Discovery:
             cfg.skills_per_level, f_sample, f_old, cfg.max_correlation
         )
         scales = one_step_scales(encoder, self.trajectories, self.rng)[np.asarray(eigs) - 1]
+        scales = scales * reward_unit(cfg.skills, cfg.option_length, level)
         purpose = EigenPurpose(encoder, eigs, signs, scales.tolist())
         return Purposes(purpose, eigs, signs, scales, skipped)
 
@@ -326,6 +334,7 @@ class Discovery:
                 head=i * per_skill if multihead else 0,
                 reward_scale=float(chosen.scales[i]),
                 timed=timed,
+                reward_unit=reward_unit(cfg.skills, cfg.option_length, level),
             )
             for i in range(cfg.skills_per_level)
         ]

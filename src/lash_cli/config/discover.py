@@ -19,6 +19,7 @@ SKILL_MEMORIES = ("run", "level", "phase")
 SKILL_NETWORKS = ("multihead", "separate")
 PURPOSES = ("laplacian", "random", "position")
 HIERARCHIES = ("dag", "flat")
+REWARD_UNITS = ("decision", "step")
 
 
 @dataclass(frozen=True)
@@ -58,6 +59,7 @@ class SkillsConfig(Section):
     memory: Annotated[str, one_of(*SKILL_MEMORIES)]
     purpose: Annotated[str, one_of(*PURPOSES)]
     hierarchy: Annotated[str, one_of(*HIERARCHIES)]
+    reward_unit: Annotated[str, one_of(*REWARD_UNITS)]
 
     @classmethod
     def of(cls, option: str = "discover", **overrides: object) -> SkillsConfig:

@@ -28,6 +28,7 @@ class Skill:
     reward_scale: float  # eigen-purpose rewards were divided by this
     stats: dict[str, float] = field(default_factory=dict)
     timed: bool = False  # its network holds option_length heads from ``head`` on, by decisions left
+    reward_unit: float = 1.0  # the part of reward_scale from skills.reward_unit: L^(level-1) or 1
 
     def q_head(self, left: int | None = None) -> int:
         """The network head that chooses with ``left`` decisions of the option left (None: the
@@ -143,8 +144,9 @@ class SkillDAG:
         return int(self.skill_q(node, obs, left).argmax())
 
     def skill_values(self, obs: np.ndarray) -> np.ndarray:
-        """``max_a Q_skill(s, a)`` for every skill, in node order (Alg. 2's selection signal)."""
-        return np.array([self.skill_q(s.node, obs).max() for s in self.skills])
+        """``max_a Q_skill(s, a)`` for every skill, in node order (Alg. 2's selection signal),
+        in one-step units whatever ``skills.reward_unit`` each level learned in."""
+        return np.array([self.skill_q(s.node, obs).max() * s.reward_unit for s in self.skills])
 
     def eigenvectors(self, level: int, obs: np.ndarray) -> np.ndarray:
         """The level's representation ``f(s)``, shape ``(n, d)``."""

@@ -156,5 +156,6 @@ def discovery_of(dag: Path) -> dict[str, Any]:
         "purpose": skills.get("purpose", "laplacian"),
         "hierarchy": skills.get("hierarchy", "dag"),
         "learner": skills.get("learner"),
+        "reward_unit": skills.get("reward_unit", "step"),  # "step" before the key existed
         "explorer": (config.get("explorer") or {}).get("name"),
     }

@@ -12,6 +12,7 @@ import numpy as np
 import torch
 
 from lash_cli.buffers import Batch, TrajectoryBuffer
+from lash_cli.config.discover import SkillsConfig
 from lash_cli.core import device
 from lash_cli.core.networks import Encoder
 from lash_cli.core.spaces import state_key
@@ -84,6 +85,17 @@ def one_step_scales(
     moved = diff.sum(1) > 0
     scale = device.numpy(diff[moved].mean(0)) if bool(moved.any()) else np.ones(diff.shape[1])
     return np.maximum(scale, 1e-6)
+
+
+def reward_unit(skills: SkillsConfig, option_length: int, level: int) -> float:
+    """One-step units per unit of a level's skill reward. A decision at level ``l`` of the DAG
+    runs up to ``L^(l-1)`` primitive steps, so its rewards and TD errors are up to that many
+    one-step units; the DQN critics' Huber loss is linear beyond 1 and fits such errors by their
+    sign alone. ``skills.reward_unit=decision`` divides them by ``L^(l-1)`` for the dqn and
+    timed learners; the planned learner's value iteration needs no unit."""
+    if skills.reward_unit == "step" or skills.learner == "planned" or skills.hierarchy == "flat":
+        return 1.0
+    return float(option_length ** (level - 1))
 
 
 def choose_eigenvectors(

@@ -4,7 +4,8 @@ From sampled start states, run the skill and measure the eigen-purpose it achiev
 (a) a uniform random walk of the same number of decisions over its action set and (b) the exact
 optimum over all ``option_length``-decision sequences of its action set, computed by dynamic
 programming on node outcomes (every node, lower skills included, is deterministic here).
-Gains are in the skill's reward units (about one unit per primitive step along f_e). Also
+Gains are in the skill's reward units (about one unit per primitive step along f_e, or per
+decision of its level's longest nodes with ``skills.reward_unit=decision``). Also
 counts what a skill does in the world: changing room on FourRooms, picking up the key and
 opening the door on DoorKey."""
 

@@ -101,6 +101,7 @@ def save_dag(dag: SkillDAG, folder: Path, config: dict[str, Any] | None = None) 
                 "head": s.head,
                 "timed": s.timed,
                 "reward_scale": s.reward_scale,
+                "reward_unit": s.reward_unit,
                 "stats": s.stats,
             }
         )
@@ -265,6 +266,7 @@ def load_dag(folder: Path | str) -> SkillDAG:
                         reward_scale=float(n["reward_scale"]),
                         stats=dict(n.get("stats", {})),
                         timed=timed,
+                        reward_unit=float(n.get("reward_unit", 1.0)),
                     )
                 )
             level = Level(
