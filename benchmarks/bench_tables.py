@@ -243,8 +243,12 @@ SKILL_LEARNERS = {
     "timed, the run's experience, 1 per 4": "doorkey16_latent_timed_tf4",
     "dqn, the run's experience, 1 per decision": "doorkey16_latent_dqnx",
     "timed, the run's experience, 1 per decision": "doorkey16_latent_timed",
+    "timed, the run's experience, 1 per decision, reward per decision": (
+        "doorkey16_latent_timed_unit"
+    ),
 }
-"""Discover runs with explorer=latent on doorkey16_short (metrics in results/discover/)."""
+"""Discover runs with explorer=latent on doorkey16_short (metrics in results/discover/); the
+last with skills.reward_unit=decision (the default since), the others with step."""
 
 
 LAYOUT_LEARNERS = {
@@ -255,6 +259,9 @@ LAYOUT_LEARNERS = {
 
 EGOCENTRIC_LEARNERS = {
     "timed, the run's experience, 1 per decision": "doorkey16_egocentric_timed",
+    "timed, as above, reward per decision (skills.reward_unit=decision)": (
+        "doorkey16_egocentric_timed_unit"
+    ),
     "timed, explorer=random (the uniform walk over the DAG)": "doorkey16_egocentric_random",
     "planned (the default), tables keyed by the view": "doorkey16_egocentric_planned",
 }

@@ -71,7 +71,9 @@ FRONT = {
 TABLES: dict[str, Spec] = {
     "doorkey16_frontier": Spec(("doorkey16_frontier.csv",)),
     "doorkey16_grid_lash": Spec(("doorkey16_grid_lash.csv",)),
-    "lavacrossing_s9n1": Spec(("presets_lavacrossing_s9n1.csv",)),
+    "lavacrossing_s9n1": Spec(
+        ("presets_lavacrossing_s9n1.csv", "presets_lavacrossing_s9n1_dqn_total.csv")
+    ),
     "keycorridor_s3r3": Spec(
         (
             "presets_keycorridor_s3r3.csv",
@@ -197,6 +199,7 @@ TABLES: dict[str, Spec] = {
     "doorkey16_deep": Spec(
         (
             "doorkey16_deep.csv",
+            "doorkey16_deep_unit.csv",
             "doorkey16_lash_defaults.csv",
             "doorkey16_frontier.csv",
             "doorkey16_layouts.csv",
@@ -208,8 +211,10 @@ TABLES: dict[str, Spec] = {
             and row["method"] != "lash_random_walk"
         ),
         variant=lambda name, row: (
-            "explorer=latent, skills.learner=timed (no table)"
+            "explorer=latent, skills.learner=timed, reward per step (no table)"
             if name == "doorkey16_deep.csv"
+            else "explorer=latent, skills.learner=timed, reward per decision (no table)"
+            if name == "doorkey16_deep_unit.csv"
             else "defaults (tables)"
             if row["method"] == "lash"
             else ""
@@ -222,9 +227,11 @@ TABLES: dict[str, Spec] = {
             "doorkey16_egocentric.csv",
             "doorkey16_egocentric_tables.csv",
             "doorkey16_egocentric_random_explorer.csv",
+            "doorkey16_egocentric_unit.csv",
         ),
         variant=lambda name, row: (
             f"explorer={row['explorer']}, skills.learner={row['learner']}"
+            + (f", skills.reward_unit={row['reward_unit']}" if row.get("reward_unit") else "")
             if row["method"] == "lash"
             else ""
         ),
