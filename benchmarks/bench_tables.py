@@ -269,6 +269,13 @@ EGOCENTRIC_LEARNERS = {
 defaults, whose tables are keyed by the view."""
 
 
+GRID_LEARNERS = {
+    "doorkey16_grid: timed, the run's experience, 1 per decision": "doorkey16_grid_timed",
+    "keycorridor_s3r3: timed, the run's experience, 1 per decision": "keycorridor_s3r3_timed",
+}
+"""Discover runs by the deep path (explorer=latent, skills.learner=timed) from the grid."""
+
+
 def skill_optimality(learners: dict[str, str] = SKILL_LEARNERS) -> str:
     """Discover's own skill stats (metrics.json), per learner and level: optimality over the
     level's 4 skills and the seeds, and the share of starts its best skill picks up the key
@@ -332,6 +339,7 @@ BENCH_TABLES: dict[str, Callable[[], str]] = {
     "skill_optimality": skill_optimality,
     "skill_optimality_layouts": lambda: skill_optimality(LAYOUT_LEARNERS),
     "skill_optimality_egocentric": lambda: skill_optimality(EGOCENTRIC_LEARNERS),
+    "skill_optimality_grid": lambda: skill_optimality(GRID_LEARNERS),
     "env_speed": env_speed,
     "laplacian_obs": laplacian_obs,
     "discover_presets": discover_presets,

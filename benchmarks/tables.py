@@ -68,18 +68,33 @@ FRONT = {
 }
 
 
+def _lash_variant(name: str, row: dict[str, str], deep: str) -> str:
+    """A LaSH row's discovery: the deep path's records file, or the defaults' tables."""
+    if row["method"] != "lash":
+        return ""
+    deep_path = "explorer=latent, skills.learner=timed (no table)"
+    return deep_path if name == deep else "defaults (tables)"
+
+
 TABLES: dict[str, Spec] = {
     "doorkey16_frontier": Spec(("doorkey16_frontier.csv",)),
     "doorkey16_grid_lash": Spec(("doorkey16_grid_lash.csv",)),
+    # the same MDP and observation: the deep path against the defaults and DQN at equal total
+    "doorkey16_grid_deep": Spec(
+        ("doorkey16_grid_lash.csv", "doorkey16_grid_deep.csv"),
+        variant=lambda name, row: _lash_variant(name, row, "doorkey16_grid_deep.csv"),
+    ),
     "lavacrossing_s9n1": Spec(
         ("presets_lavacrossing_s9n1.csv", "presets_lavacrossing_s9n1_dqn_total.csv")
     ),
     "keycorridor_s3r3": Spec(
         (
             "presets_keycorridor_s3r3.csv",
+            "presets_keycorridor_s3r3_deep.csv",
             "presets_keycorridor_s3r3_rnd_dceo.csv",
             "presets_keycorridor_s3r3_dqn_total.csv",
-        )
+        ),
+        variant=lambda name, row: _lash_variant(name, row, "presets_keycorridor_s3r3_deep.csv"),
     ),
     "unlockpickup": Spec(
         (
