@@ -333,6 +333,56 @@ def skill_heads_offline() -> str:
     return _table(["updates", *(f"t={t}: agree (err)" for t in range(1, 6))], rows)
 
 
+def _mean(values: list[Any]) -> str:
+    """The mean of the values that exist, to 2 places."""
+    present = [v for v in values if v is not None]
+    return f"{statistics.fmean(present):.2f}" if present else "–"
+
+
+def skill_gap() -> str:
+    """benchmarks/skill_gap.py on the deep path's grid runs: per world and level, pooled over
+    the level's skills and the seeds, where the skills fall short of their exact optimum."""
+    rows = []
+    for world in ("doorkey16_grid", "keycorridor_s3r3"):
+        runs = list(_load(f"skill_gap_{world}.json")["runs"].values())
+        for level in runs[0]:
+            skills = [s for run in runs for s in run[level]]
+            left = list(skills[0]["shortfall_by_left"])
+            by_left = [
+                ", ".join(_mean([s[key][t] for s in skills]) for t in left)
+                for key in ("optimal_decisions_by_left", "shortfall_by_left")
+            ]
+            moves = [
+                _mean([s[f"{who}_moves_object"] for s in skills]) for who in ("optimum", "skill")
+            ]
+            changes = [
+                " / ".join(
+                    _mean([s["changes"][who][k] for s in skills]) for who in ("optimum", "skill")
+                )
+                for k in ("carrying", "door", "place")
+            ]
+            visited = [
+                _mean([s[f"optimality_visited_{n}"] for s in skills]) for n in ("once", "more")
+            ]
+            rows.append(
+                [
+                    f"{world} L{level}",
+                    str(len(runs)),
+                    f"{_mean([s['optimality'] for s in skills])}"
+                    f" ({_mean([s['manifest_optimality'] for s in skills])})",
+                    *by_left,
+                    " / ".join(moves),
+                    *changes,
+                    _mean([s["starts_visited_once"] for s in skills]),
+                    " / ".join(visited),
+                ]
+            )
+    header = ["world, level", "seeds", "optimality (discover's)", "decisions optimal, t = L…1"]
+    header += ["share of the shortfall, t = L…1", "moves an object: optimum / skill"]
+    header += ["changes carrying", "a door", "an object's place", "starts visited once"]
+    return _table([*header, "optimality from those / the others"], rows)
+
+
 BENCH_TABLES: dict[str, Callable[[], str]] = {
     "skill_heads": skill_heads,
     "skill_heads_offline": skill_heads_offline,
@@ -340,6 +390,7 @@ BENCH_TABLES: dict[str, Callable[[], str]] = {
     "skill_optimality_layouts": lambda: skill_optimality(LAYOUT_LEARNERS),
     "skill_optimality_egocentric": lambda: skill_optimality(EGOCENTRIC_LEARNERS),
     "skill_optimality_grid": lambda: skill_optimality(GRID_LEARNERS),
+    "skill_gap": skill_gap,
     "env_speed": env_speed,
     "laplacian_obs": laplacian_obs,
     "discover_presets": discover_presets,

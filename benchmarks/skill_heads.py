@@ -31,9 +31,9 @@ from lash_cli.buffers import Batch
 from lash_cli.config.agent import DQNConfig
 from lash_cli.config.env import EnvConfig
 from lash_cli.envs import enumerate_states, make_env
-from lash_cli.skills.dag import Skill, SkillDAG
+from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
-from lash_cli.skills.stats import GroundTruth
+from lash_cli.skills.stats import GroundTruth, optimal_value, purpose
 from lash_cli.skills.storage import load_dag
 
 
@@ -58,16 +58,8 @@ def heads(dag: SkillDAG, env_cfg: EnvConfig, level: int, n: int, seed: int) -> d
     for s in (s for s in dag.skills if s.level == level):
         if not s.timed:
             raise SystemExit(f"{dag.node_name(s.node)} is not time-aware (skills.learner=timed)")
-        value = _value(dag, env, s)
-        memo: dict[tuple[int, int], float] = {}
-
-        def best(i: int, left: int, s: Skill = s, memo: dict = memo, value=value) -> float:
-            if left == 0:
-                return value(truth.states[i])
-            if (i, left) not in memo:
-                memo[(i, left)] = max(best(truth.next(i, a), left - 1) for a in range(s.n_actions))
-            return memo[(i, left)]
-
+        value = purpose(dag, env, s)
+        best = optimal_value(truth, value, s)
         per_t = {}
         for t in range(1, s.option_length + 1):
             q, exact = [], []
@@ -80,19 +72,6 @@ def heads(dag: SkillDAG, env_cfg: EnvConfig, level: int, n: int, seed: int) -> d
             per_t[str(t)] = _scores(np.array(q), np.array(exact))
         out[dag.node_name(s.node)] = {"optimality": s.stats.get("optimality"), "heads": per_t}
     return out
-
-
-def _value(dag: SkillDAG, env: Any, s: Skill) -> Any:
-    weight = s.sign / s.reward_scale
-    memo: dict[tuple[int, ...], float] = {}
-
-    def value(state: tuple[int, ...]) -> float:
-        if state not in memo:
-            f = dag.eigenvectors(s.level, env.obs_of(state)[None])[0, s.eigenvector - 1]
-            memo[state] = weight * float(f)
-        return memo[state]
-
-    return value
 
 
 def offline(dag: SkillDAG, env_cfg: EnvConfig, agent: DQNConfig, updates: list[int]) -> dict:

@@ -449,11 +449,11 @@ def _edit(folder, change):
     (folder / "manifest.json").write_text(json.dumps(m))
 
 
-def test_optimal_gain_matches_brute_force_over_primitive_sequences():
+def test_optimal_value_matches_brute_force_over_primitive_sequences():
     import itertools
 
     from lash_cli.skills.execute import Walker as W
-    from lash_cli.skills.stats import GroundTruth, optimal_gain, skill_stats
+    from lash_cli.skills.stats import GroundTruth, optimal_value, purpose, skill_stats
 
     dag = small_dag(levels=1, option_length=3)
     env = make_env(CFG, reward_free=True)
@@ -461,6 +461,8 @@ def test_optimal_gain_matches_brute_force_over_primitive_sequences():
     skill = dag.skills[0]
     f = dag.eigenvectors(1, graph.obs)[:, skill.eigenvector - 1] * skill.sign / skill.reward_scale
     outcomes = GroundTruth(W(env, dag, max_node_steps=50))
+    value = purpose(dag, env, skill)
+    optimum = optimal_value(outcomes, value, skill)
     for start in graph.states[::37]:
         i0 = graph.index[start]
         brute = -np.inf
@@ -469,8 +471,9 @@ def test_optimal_gain_matches_brute_force_over_primitive_sequences():
             for a in seq:
                 i = graph.next_state[i, a]
             brute = max(brute, f[i] - f[i0])
-        value = lambda s: float(f[graph.index[s]])  # noqa: E731
-        assert optimal_gain(outcomes, value, start, skill) == pytest.approx(brute, abs=1e-5)
+        assert value(start) == pytest.approx(f[i0], abs=1e-5)
+        gain = optimum(outcomes.id(start), 3) - value(start)
+        assert gain == pytest.approx(brute, abs=1e-5)
     stats = skill_stats(env, dag, graph.states[::20], 50, np.random.default_rng(0))
     for st in stats.values():
         assert st["mean_gain"] <= st["optimal_gain"] + 1e-6
@@ -499,3 +502,23 @@ def test_no_pickle_loading_anywhere_in_the_package():
         if b in p.read_text()
     ]
     assert hits == []
+
+
+def test_skill_gap_adds_the_decisions_regrets_up_to_the_shortfall():
+    """benchmarks/skill_gap.py: per skill, the regrets of its decisions add up to its gap from
+    the exact optimum, and its optimality is the one discover's own stats give."""
+    from lash_cli.skills.stats import GroundTruth, skill_stats
+    from test_tables import load
+
+    gap = load("skill_gap")
+    dag = small_dag(levels=2, option_length=3)
+    env = make_env(CFG, reward_free=True)
+    starts = enumerate_states(CFG).states[::50]
+    truth = GroundTruth(Walker(make_env(CFG, reward_free=True), dag, max_node_steps=100))
+    stats = skill_stats(env, dag, starts, 100, np.random.default_rng(0))
+    for skill in dag.skills:
+        r = gap.skill_gap(dag, env, truth, skill, starts, [1] * len(starts))
+        assert r["optimality"] == pytest.approx(stats[skill.node]["optimality"], abs=1e-6)
+        assert r["optimality"] < 1
+        assert sum(r["shortfall_by_left"].values()) == pytest.approx(1.0)
+        assert 0 <= r["optimal_decisions_by_left"]["3"] < 1

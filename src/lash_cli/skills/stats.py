@@ -55,23 +55,35 @@ class GroundTruth:
         return s2
 
 
-def optimal_gain(
-    truth: GroundTruth, value: Callable[[State], float], start: State, skill: Skill
-) -> float:
-    """``max`` over decision sequences of ``value(s_L) − value(s_0)`` (exact, by memoised DP
-    over the ground truth's state indices)."""
+def purpose(dag: SkillDAG, env: World, skill: Skill) -> Callable[[State], float]:
+    """The skill's eigen-purpose at a tabular state, in its reward units (memoised)."""
+    weight = skill.sign / skill.reward_scale
+    memo: dict[State, float] = {}
+
+    def value(state: State) -> float:
+        if state not in memo:
+            f = dag.eigenvectors(skill.level, env.obs_of(state)[None])[0, skill.eigenvector - 1]
+            memo[state] = weight * float(f)
+        return memo[state]
+
+    return value
+
+
+def optimal_value(
+    truth: GroundTruth, value: Callable[[State], float], skill: Skill
+) -> Callable[[int, int], float]:
+    """``V(s, t)``: the best ``value(s_t)`` over ``t``-decision sequences of ``skill``'s action
+    set from ground-truth state index ``s`` (exact, by memoised DP)."""
     memo: dict[tuple[int, int], float] = {}
-    states = truth.states
 
     def best(s: int, left: int) -> float:
         if left == 0:
-            return value(states[s])
-        key = (s, left)
-        if key not in memo:
-            memo[key] = max(best(truth.next(s, a), left - 1) for a in range(skill.n_actions))
-        return memo[key]
+            return value(truth.states[s])
+        if (s, left) not in memo:
+            memo[(s, left)] = max(best(truth.next(s, a), left - 1) for a in range(skill.n_actions))
+        return memo[(s, left)]
 
-    return best(truth.id(start), skill.option_length) - value(start)
+    return best
 
 
 def _room(state: State, size: int) -> tuple[bool, bool]:
@@ -113,15 +125,8 @@ def skill_stats(
     fields = dag.state_fields
     out: dict[int, dict[str, float]] = {}
     for s in skills if skills is not None else dag.skills:
-        weight = s.sign / s.reward_scale
-        memo: dict[State, float] = {}
-
-        def value(state: State, s: Skill = s, w: float = weight, memo: dict = memo) -> float:
-            if state not in memo:
-                f = dag.eigenvectors(s.level, env.obs_of(state)[None])[0, s.eigenvector - 1]
-                memo[state] = w * float(f)
-            return memo[state]
-
+        value = purpose(dag, env, s)
+        optimum = optimal_value(outcomes, value, s)
         gains, random_gains, best, steps, ends = [], [], [], [], []
         for start in starts:
             walker.teleport(start)
@@ -137,7 +142,7 @@ def skill_stats(
                 if walk.ended:
                     break
             random_gains.append(value(last) - value(start))
-            best.append(optimal_gain(outcomes, value, start, s))
+            best.append(optimum(outcomes.id(start), s.option_length) - value(start))
         g, r, b = np.array(gains), np.array(random_gains), np.array(best)
         stats = {
             "mean_gain": float(g.mean()),
