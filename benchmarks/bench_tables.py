@@ -272,6 +272,7 @@ defaults, whose tables are keyed by the view."""
 GRID_LEARNERS = {
     "doorkey16_grid: timed, the run's experience, 1 per decision": "doorkey16_grid_timed",
     "keycorridor_s3r3: timed, the run's experience, 1 per decision": "keycorridor_s3r3_timed",
+    "multiroom_n4s5: timed, the run's experience, 1 per decision": "multiroom_n4s5_timed",
 }
 """Discover runs by the deep path (explorer=latent, skills.learner=timed) from the grid."""
 

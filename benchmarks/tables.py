@@ -115,10 +115,13 @@ TABLES: dict[str, Spec] = {
     "multiroom_n4s5": Spec(
         (
             "presets_multiroom_n4s5.csv",
+            "presets_multiroom_n4s5_deep.csv",
             "presets_multiroom_n4s5_rnd_dceo.csv",
+            "presets_multiroom_n4s5_dqn_total.csv",
             "presets_frontier.csv",
         ),
         keep=lambda row: row["id"] == "MiniGrid-MultiRoom-N4-S5-v1",
+        variant=lambda name, row: _lash_variant(name, row, "presets_multiroom_n4s5_deep.csv"),
     ),
     "doorkey8_layouts": Spec(("doorkey8_layouts.csv",)),
     "doorkey16_lash_defaults": Spec(("doorkey16_lash_defaults.csv",)),
