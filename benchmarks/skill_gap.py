@@ -71,16 +71,13 @@ def skill_gap(
         ],
     }
 
-    def moved(a: tuple, b: tuple) -> bool:
-        return any(a[i] != b[i] for i in objects)
-
     def changes(a: tuple, b: tuple) -> dict[str, bool]:
         return {k: any(a[i] != b[i] for i in idx) for k, idx in kinds.items()}
 
     regret = np.zeros(length)  # by decisions left - 1
     optimal_pick = np.zeros(length)
     picks_primitive = {"skill": 0, "optimum": 0}
-    gains, optima, moves_optimum, moves_skill = [], [], [], []
+    gains, optima = [], []
     changed: dict[str, list[dict[str, bool]]] = {"optimum": [], "skill": []}
     for start in starts:
         s = s_opt = truth.id(start)
@@ -99,12 +96,11 @@ def skill_gap(
             s_opt = truth.next(s_opt, n_opt)
         gains.append(value(truth.states[s]) - value(start))
         optima.append(best(truth.id(start), length) - value(start))
-        moves_optimum.append(moved(start, truth.states[s_opt]))
-        moves_skill.append(moved(start, truth.states[s]))
         changed["optimum"].append(changes(start, truth.states[s_opt]))
         changed["skill"].append(changes(start, truth.states[s]))
     g, b = np.array(gains), np.array(optima)
-    mo = np.array(moves_optimum)
+    moves = {who: np.array([any(c.values()) for c in cs]) for who, cs in changed.items()}
+    mo = moves["optimum"]
     once = np.array(counts) == 1
 
     def ratio(mask: np.ndarray) -> float | None:
@@ -125,7 +121,7 @@ def skill_gap(
         },
         "primitive_decisions": {k: v / (decisions * length) for k, v in picks_primitive.items()},
         "optimum_moves_object": float(mo.mean()),
-        "skill_moves_object": float(np.mean(moves_skill)),
+        "skill_moves_object": float(moves["skill"].mean()),
         "changes": {
             who: {k: float(np.mean([c[k] for c in cs])) for k in kinds}
             for who, cs in changed.items()
