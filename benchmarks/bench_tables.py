@@ -384,6 +384,90 @@ def skill_gap() -> str:
     return _table([*header, "optimality from those / the others"], rows)
 
 
+def _mean_at(runs: list[dict], *path: str) -> str:
+    """The mean over runs of the value at ``path`` in each."""
+    values = []
+    for value in runs:
+        for key in path:
+            value = value[key]
+        values.append(value)
+    return _mean(values)
+
+
+def _held(runs: list[dict], *at: str) -> str:
+    """``held share: optimal if held / not`` of a replay_coverage.py split."""
+    held, ok, other = (
+        _mean_at(runs, *at, k) for k in ("held_share", "optimal_if_held", "optimal_if_not_held")
+    )
+    return f"{held}: {ok} / {other}"
+
+
+def replay_coverage() -> str:
+    """benchmarks/replay_coverage.py on the deep path's grid runs: per world, the last level's
+    replay and whether its skills' wrong decisions are ones the replay never held (means over
+    the seeds)."""
+    rows = []
+    for world in ("doorkey16_grid", "keycorridor_s3r3"):
+        runs = list(_load(f"replay_coverage_{world}.json")["runs"].values())
+        cells = [f"{world} L{runs[0]['level']}", str(len(runs))]
+        cells.append(
+            f"{_mean_at(runs, 'replay_interaction')} / {_mean_at(runs, 'replay_changes_object')}"
+        )
+        for group in ("every_decision", "one_decision_left"):
+            for where in ("all", "optimum_changes_object"):
+                cells.append(_held(runs, group, where))
+        regret = [
+            _mean_at(runs, "every_decision", "all", f"regret_if_{h}") for h in ("held", "not_held")
+        ]
+        rows.append([*cells, " / ".join(regret)])
+    header = ["world, level", "seeds", "replay: interaction primitives / changes an object"]
+    header += ["every decision: held; optimal if held / not"]
+    header += ["where the optimum changes an object"]
+    header += ["one decision left: held; optimal if held / not"]
+    header += ["one decision left, the optimum changes an object"]
+    return _table([*header, "regret if held / not (share of the spread)"], rows)
+
+
+def replay_refit() -> str:
+    """benchmarks/replay_coverage.py --refit: the last level's critic trained further on the
+    same replay, measured again (means over the seeds)."""
+    rows = []
+    for world in ("doorkey16_grid", "keycorridor_s3r3"):
+        result = _load(f"replay_coverage_refit_{world}.json")
+        runs = list(result["runs"].values())
+        for more in [0, *result["refit"]]:
+            at = [r if more == 0 else r["refit"][str(more)] for r in runs]
+            cells = [f"{world} L{runs[0]['level']}", str(len(runs)), _int(more)]
+            for group in ("every_decision", "one_decision_left"):
+                cells += [_mean_at(at, group, "all", "optimal"), _held(at, group, "all")]
+            rows.append(cells)
+    header = ["world, level", "seeds", "further updates", "decisions optimal"]
+    header += ["held; optimal if held / not", "last decision: optimal"]
+    return _table([*header, "last decision: held; optimal if held / not"], rows)
+
+
+def replay_one_step() -> str:
+    """benchmarks/replay_coverage.py --one-step: the level's one-step choice at the starts by
+    its own trained head and by a fresh one-step critic on the same replay (means over the
+    seeds)."""
+    rows = []
+    for world in ("doorkey16_grid", "keycorridor_s3r3"):
+        result = _load(f"replay_coverage_one_step_{world}.json")
+        runs = list(result["runs"].values())
+        for fit in ["own", *map(str, result["one_step"])]:
+            name = (
+                "the level's own critic"
+                if fit == "own"
+                else f"one-step only, {_int(int(fit))} updates"
+            )
+            cells = [f"{world} L{runs[0]['level']}", str(len(runs)), name]
+            rows.append(
+                [*cells, _mean_at(runs, "one_step", fit, "optimal"), _held(runs, "one_step", fit)]
+            )
+    header = ["world, level", "seeds", "critic", "optimal"]
+    return _table([*header, "held; optimal if held / not"], rows)
+
+
 BENCH_TABLES: dict[str, Callable[[], str]] = {
     "skill_heads": skill_heads,
     "skill_heads_offline": skill_heads_offline,
@@ -392,6 +476,9 @@ BENCH_TABLES: dict[str, Callable[[], str]] = {
     "skill_optimality_egocentric": lambda: skill_optimality(EGOCENTRIC_LEARNERS),
     "skill_optimality_grid": lambda: skill_optimality(GRID_LEARNERS),
     "skill_gap": skill_gap,
+    "replay_coverage": replay_coverage,
+    "replay_refit": replay_refit,
+    "replay_one_step": replay_one_step,
     "env_speed": env_speed,
     "laplacian_obs": laplacian_obs,
     "discover_presets": discover_presets,

@@ -107,18 +107,55 @@ def test_solve_and_evaluate_name_the_ablation(dags, tmp_path):
     }
 
 
+@pytest.fixture(scope="module")
+def timed_run(tmp_path_factory):
+    """A 1-level timed-skill discover run on DoorKey-6 per ``skills.memory``, made once."""
+    root = tmp_path_factory.mktemp("timed")
+    runs: dict[str, Path] = {}
+
+    def run(memory: str) -> Path:
+        if memory not in runs:
+            args = ["env=doorkey", "env.size=6", "levels=1", *TINY, "skills.learner=timed"]
+            out = lash(
+                "discover", *args, f"skills.memory={memory}", f"hydra.run.dir={memory}", cwd=root
+            )
+            assert out.returncode == 0, out.stderr[-3000:]
+            runs[memory] = root / memory
+        return runs[memory]
+
+    return run
+
+
 @pytest.mark.parametrize("memory, stored", [("run", 800), ("phase", 400)])
-def test_dqn_skills_replay_what_skills_memory_says(tmp_path, memory, stored):
+def test_dqn_skills_replay_what_skills_memory_says(timed_run, memory, stored):
     """Level 1 explores 400 primitive steps, then learns skills for 400: the run's experience
     holds both (skills.memory=run), the skill phase's replay only its own 400 (phase)."""
     from lash_cli.runs import read_checkpoint
 
-    args = ["env=doorkey", "env.size=6", "levels=1", *TINY, "skills.learner=timed"]
-    out = lash("discover", *args, f"skills.memory={memory}", "hydra.run.dir=r", cwd=tmp_path)
-    assert out.returncode == 0, out.stderr[-3000:]
-    state = read_checkpoint(tmp_path / "r" / "checkpoint.safetensors")
+    state = read_checkpoint(timed_run(memory) / "checkpoint.safetensors")
     assert state["experience"]["position"][1] == stored
     assert len(state["experience"]["action"]) == stored
+
+
+def test_replay_coverage_finds_the_replay_s_decisions_and_agrees_with_skill_gap(timed_run):
+    """benchmarks/replay_coverage.py maps every replayed decision to a visited state, finds
+    optimal decisions the replay holds, counts a skill's optimal decisions as
+    benchmarks/skill_gap.py does on the same starts, and its refit starts from the level's
+    own critic (no further update: the same decisions)."""
+    from test_tables import load
+
+    run = timed_run("run")
+    got = load("replay_coverage").coverage(run, 8, 0, [0, 50], [50])
+    measured = {k: got[k] for k in ("every_decision", "one_decision_left")}
+    assert got["refit"]["0"] == measured
+    assert got["one_step"]["own"]["decisions"] == got["one_step"]["50"]["decisions"] == 8 * 4
+    assert got["replay_decisions"] == 800 and got["replay_primitive"] == 1.0
+    assert got["replay_states_known"] == 1.0  # one level: its visits are the whole replay's
+    every = got["every_decision"]["all"]
+    assert 0 < every["held_share"] <= 1
+    gaps = load("skill_gap").run_gaps(run, [1], 8, "visits", 0)["1"]
+    pooled = np.mean([np.mean(list(g["optimal_decisions_by_left"].values())) for g in gaps])
+    assert every["optimal"] == pytest.approx(pooled)
 
 
 def test_timed_skills_reward_a_level_in_units_of_its_longest_decision(tmp_path):
