@@ -17,6 +17,10 @@ this looks at the last level, whose heads trained on exactly that replay. Two me
 ``--refit N [M ...]`` then goes on training the level's critic on that same replay, relabelled
 with the same eigen-purposes and config (a fresh Adam), and measures again after ``N``, ``M``,
 ... further updates: whether more optimisation on the same data fits what it holds.
+``--one-step N`` trains a fresh critic with one head per skill and nothing bootstrapped (its
+target is the one-step ``f(s') − f(s)`` alone) on the same replay, and compares its greedy node
+at the starts with the level's own head with one decision left: whether the horizon and the
+bootstrapped targets are what the fit lacks.
 
     python benchmarks/replay_coverage.py --run <discover run> [--run ...] --out results/x.json
 """
