@@ -49,7 +49,7 @@ from lash_cli.skills.execute import Walker
 from lash_cli.skills.purpose import EigenPurpose, PurposeReward
 from lash_cli.skills.stats import GroundTruth, optimal_value, purpose
 from lash_cli.skills.storage import load_dag
-from skill_gap import POSITION, run_visits
+from skill_gap import POSITION, draw_starts, run_visits
 
 INTERACTIONS = ("pickup", "drop", "toggle")
 
@@ -103,12 +103,12 @@ def decisions(
                 state = truth.states[s]
                 q = np.array([best(truth.next(s, a), left - 1) for a in actions])
                 top = [a for a in actions if q[a] >= q.max() - 1e-9]
-                key = env.obs_of(state).tobytes()
+                obs = env.obs_of(state)
                 changes = all(
                     any(truth.states[truth.next(s, a)][i] != state[i] for i in objects) for a in top
                 )
-                chosen = dag.greedy_action(skill.node, env.obs_of(state), left)
-                held_top = any(held[key, a] for a in top)
+                chosen = dag.greedy_action(skill.node, obs, left)
+                held_top = any(held[obs.tobytes(), a] for a in top)
                 spread = q.max() - q.min()
                 relative = (q.max() - q[chosen]) / spread if spread > 0 else 0.0
                 rows.append((chosen in top, held_top, changes, left == 1, relative))
@@ -179,8 +179,8 @@ def refit(
     run: Path, agent: DQNConfig, experience: dict, updates: list[int], seed: int
 ) -> Iterator[tuple[int, SkillDAG]]:
     """The DAG with its last level's critic trained ``updates`` more steps on the replay."""
-    length = load_dag(run / "dag").skills[-1].option_length
-    for n, critic in train(load_dag(run / "dag"), agent, experience, length, updates, seed):
+    dag = load_dag(run / "dag")
+    for n, critic in train(dag, agent, experience, dag.skills[-1].option_length, updates, seed):
         fitted = load_dag(run / "dag")
         fitted.levels[-1].networks[0].load_state_dict(critic.q.state_dict())
         fitted.levels[-1].networks[0].eval()
@@ -239,8 +239,7 @@ def coverage(
     result, held = replay_contents(dag, experience, state_of, objects)
 
     rng = np.random.default_rng(seed)
-    seen = sorted(visits)
-    starts = [seen[i] for i in rng.choice(len(seen), min(n, len(seen)), replace=False)]
+    starts = draw_starts(visits, n, rng)
     result |= {"level": dag.n_levels, "starts": len(starts)}
     result |= decisions(dag, env, truth, starts, held, objects)
     if updates:

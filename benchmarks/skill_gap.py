@@ -54,6 +54,12 @@ def run_visits(run: Path) -> Counter:
     return Counter({tuple(int(x) for x in s): int(c) for s, c in snap})
 
 
+def draw_starts(visits: Counter, n: int, rng: np.random.Generator) -> list:
+    """``n`` distinct visited states (all of them if fewer), as discover's own stats draw them."""
+    seen = sorted(visits)
+    return [seen[i] for i in rng.choice(len(seen), min(n, len(seen)), replace=False)]
+
+
 def skill_gap(
     dag: SkillDAG, env: World, truth: GroundTruth, skill: Skill, starts: list, counts: list[int]
 ) -> dict[str, Any]:
@@ -148,8 +154,7 @@ def run_gaps(run: Path, levels: list[int] | None, n: int, source: str, seed: int
             visits = run_visits(run)
         else:
             visits = walk_visits(make_env(env_cfg, reward_free=True, seed=seed), dag, level, n, rng)
-        seen = sorted(visits)
-        starts = [seen[i] for i in rng.choice(len(seen), min(n, len(seen)), replace=False)]
+        starts = draw_starts(visits, n, rng)
         counts = [visits[s] for s in starts]
         skills = [s for s in dag.skills if s.level == level]
         out[str(level)] = [skill_gap(dag, env, truth, s, starts, counts) for s in skills]
