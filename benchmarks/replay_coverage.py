@@ -20,7 +20,10 @@ with the same eigen-purposes and config (a fresh Adam), and measures again after
 ``--one-step N`` trains a fresh critic with one head per skill and nothing bootstrapped (its
 target is the one-step ``f(s') − f(s)`` alone) on the same replay, and compares its greedy node
 at the starts with the level's own head with one decision left: whether the horizon and the
-bootstrapped targets are what the fit lacks.
+bootstrapped targets are what the fit lacks; it also reports the critic's error on the exact
+one-step values against the margin between the best node and the next. ``--critic KEY=VALUE``
+gives that fresh critic other agent settings (``torso=embed``, ``hidden=[512,512]``): whether
+another network fits what this one does not.
 
     python benchmarks/replay_coverage.py --run <discover run> [--run ...] --out results/x.json
 """
@@ -37,11 +40,13 @@ from typing import Any
 
 import numpy as np
 import torch
+import yaml
 from omegaconf import OmegaConf
 
 from lash_cli.agents.learner import Critic, Head, LinearSchedule, OffPolicyLearner, make_replay
 from lash_cli.config.agent import DQNConfig
 from lash_cli.config.env import EnvConfig
+from lash_cli.core.errors import ConfigError
 from lash_cli.envs import make_env
 from lash_cli.runs import CHECKPOINT, read_checkpoint
 from lash_cli.skills.dag import Skill, SkillDAG
@@ -52,6 +57,7 @@ from lash_cli.skills.storage import load_dag
 from skill_gap import POSITION, draw_starts, run_visits
 
 INTERACTIONS = ("pickup", "drop", "toggle")
+REPLAY_SAMPLE = 4096  # replayed decisions on which a one-step critic's fit is measured
 
 
 def share(mask: np.ndarray) -> float | None:
@@ -140,6 +146,18 @@ def decisions(
     return {"every_decision": split(np.ones_like(ok)), "one_decision_left": split(last)}
 
 
+def level_purpose(dag: SkillDAG) -> tuple[list[Skill], EigenPurpose]:
+    """The last level's skills in head order and their eigen-purpose, as the level trained."""
+    skills = sorted((s for s in dag.skills if s.level == dag.n_levels), key=lambda s: s.head)
+    eigen = EigenPurpose(
+        dag.levels[-1].encoder,
+        [s.eigenvector for s in skills],
+        [s.sign for s in skills],
+        [s.reward_scale for s in skills],
+    )
+    return skills, eigen
+
+
 def train(
     dag: SkillDAG, agent: DQNConfig, experience: dict, horizon: int, updates: list[int], seed: int
 ) -> Iterator[tuple[int, Critic]]:
@@ -148,7 +166,7 @@ def train(
     ``horizon=option_length`` it starts from the level's own trained critic, with 1 it is a
     fresh one-step regression of ``f(s') − f(s)`` (nothing bootstrapped)."""
     level = dag.levels[-1]
-    skills = sorted((s for s in dag.skills if s.level == dag.n_levels), key=lambda s: s.head)
+    skills, eigen = level_purpose(dag)
     if len(level.networks) != 1 or not all(s.timed for s in skills):
         raise SystemExit("--refit and --one-step need skills.learner=timed, network=multihead")
     net = level.networks[0]
@@ -156,12 +174,6 @@ def train(
     if horizon == skills[0].option_length:
         critic.q.load_state_dict(net.state_dict())
         critic.target.load_state_dict(net.state_dict())
-    eigen = EigenPurpose(
-        level.encoder,
-        [s.eigenvector for s in skills],
-        [s.sign for s in skills],
-        [s.reward_scale for s in skills],
-    )
     replay = make_replay(agent, dag.spec)
     replay.load_state_dict(experience)
     heads = {"skills": Head(critic, PurposeReward(eigen, slice(None)))}
@@ -193,20 +205,30 @@ def one_step(
     truth: GroundTruth,
     starts: list,
     held: Counter,
-    choose: Callable[[Skill, np.ndarray], int],
+    predict: Callable[[Skill, np.ndarray], np.ndarray],
 ) -> dict[str, Any]:
-    """Whether ``choose`` picks a node of the highest one-step purpose ``f(s') − f(s)`` at
-    each start, split by whether the replay holds (start, an optimal node)."""
-    ok, hold = [], []
+    """Whether the greedy node of ``predict`` (a critic's one-step values of the skill's nodes)
+    has the highest one-step purpose ``f(s') − f(s)`` at each start, split by whether the replay
+    holds (start, an optimal node); and how far the predicted values are from the exact ones
+    (root mean square over the nodes, less the mean error over them, which changes no ranking)
+    against the margin between the best node and the best one that is not optimal and the
+    spread between the best and the worst: where the error exceeds the margin, it cannot rank."""
+    ok, hold, error, margin, spread = [], [], [], [], []
     for skill in (s for s in dag.skills if s.level == dag.n_levels):
         value = purpose(dag, env, skill)
         for start in starts:
             s = truth.id(start)
             q = np.array([value(truth.states[truth.next(s, a)]) for a in range(skill.n_actions)])
-            top = [a for a in range(skill.n_actions) if q[a] >= q.max() - 1e-9]
+            top = q >= q.max() - 1e-9
             obs = env.obs_of(start)
-            ok.append(choose(skill, obs) in top)
-            hold.append(any(held[obs.tobytes(), a] for a in top))
+            predicted = predict(skill, obs)
+            ok.append(bool(top[int(predicted.argmax())]))
+            hold.append(any(held[obs.tobytes(), a] for a in np.flatnonzero(top)))
+            miss = predicted - q
+            error.append(float(np.sqrt(np.mean((miss - miss.mean()) ** 2))))
+            spread.append(float(q.max() - q.min()))
+            if not top.all():
+                margin.append(float(q.max() - q[~top].max()))
     o, h = np.array(ok), np.array(hold)
     return {
         "decisions": len(o),
@@ -214,16 +236,51 @@ def one_step(
         "held_share": share(h),
         "optimal_if_held": share(o[h]),
         "optimal_if_not_held": share(o[~h]),
+        "rms_error": float(np.mean(error)),
+        "median_margin": float(np.median(margin)) if margin else None,
+        "mean_spread": float(np.mean(spread)),
     }
 
 
-def fresh_choice(critic: Critic, order: list[int], skill: Skill, obs: np.ndarray) -> int:
-    """The one-step critic's greedy node for ``skill`` (its heads in the skills' head order)."""
-    return int(critic.q_values(obs)[0, order.index(skill.head)].argmax())
+def replay_fit(
+    dag: SkillDAG, experience: dict, q_one: Callable[[np.ndarray], np.ndarray], seed: int
+) -> dict[str, float]:
+    """How well ``q_one`` (one-step values, ``(n, skills, nodes)`` in head order) fits the
+    exact one-step purpose of decisions the replay holds, the data it trained on: the root mean
+    square error against the targets' standard deviation. A small error here and a large one
+    at the starts is a fit that does not carry to the nodes the replay lacks."""
+    filled = int(experience["position"][1])
+    idx = np.random.default_rng(seed).choice(filled, size=min(REPLAY_SAMPLE, filled), replace=False)
+    obs, nxt = experience["obs"][idx], experience["next_obs"][idx]
+    _, eigen = level_purpose(dag)
+    target = eigen.batch(nxt) - eigen.batch(obs)
+    nodes = np.asarray(experience["action"][idx], np.int64)
+    predicted = np.take_along_axis(q_one(obs), nodes[:, None, None], axis=2)[..., 0]
+    return {
+        "replay_rms_error": float(np.sqrt(np.mean((predicted - target) ** 2))),
+        "replay_target_std": float(target.std()),
+    }
+
+
+def own_q_one(dag: SkillDAG, obs: np.ndarray) -> np.ndarray:
+    """The level's own heads with one decision left, ``(n, skills, nodes)`` in head order."""
+    skills, _ = level_purpose(dag)
+    values = dag.levels[-1].networks[0].values(obs)
+    return values[:, [s.q_head(1) for s in skills]]
+
+
+def fresh_values(critic: Critic, order: list[int], skill: Skill, obs: np.ndarray) -> np.ndarray:
+    """The one-step critic's values of ``skill``'s nodes (its heads in the skills' head order)."""
+    return critic.q_values(obs)[0, order.index(skill.head)]
 
 
 def coverage(
-    run: Path, n: int, seed: int, updates: list[int] | None = None, fresh: list[int] | None = None
+    run: Path,
+    n: int,
+    seed: int,
+    updates: list[int] | None = None,
+    fresh: list[int] | None = None,
+    critic_overrides: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     cfg = OmegaConf.to_container(OmegaConf.load(run / "config.yaml"), resolve=True)
     assert isinstance(cfg, dict)
@@ -248,14 +305,34 @@ def coverage(
             for k, fitted in refit(run, agent, experience, updates, seed)
         }
     if fresh:
-        own = one_step(dag, env, truth, starts, held, lambda k, o: dag.greedy_action(k.node, o, 1))
+        own = one_step(dag, env, truth, starts, held, lambda k, o: dag.skill_q(k.node, o, 1))
+        own |= replay_fit(dag, experience, partial(own_q_one, dag), seed)
         result["one_step"] = {"own": own}
         order = sorted(s.head for s in dag.skills if s.level == dag.n_levels)
-        for k, critic in train(dag, agent, experience, 1, fresh, seed):
-            choose = partial(fresh_choice, critic, order)
-            result["one_step"][str(k)] = one_step(dag, env, truth, starts, held, choose)
+        fit = DQNConfig.parse({**agent.to_dict(), **(critic_overrides or {})}, "agent")
+        result["one_step"]["critic"] = critic_overrides or {}
+        for k, critic in train(dag, fit, experience, 1, fresh, seed):
+            predict = partial(fresh_values, critic, order)
+            fitted = one_step(dag, env, truth, starts, held, predict)
+            fitted |= replay_fit(dag, experience, critic.q_values, seed)
+            result["one_step"][str(k)] = fitted
     print(run, json.dumps(result))
     return result
+
+
+def critic_settings(pairs: list[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` agent settings (values as YAML), checked as the agent group checks them."""
+    settings: dict[str, Any] = {}
+    for pair in pairs:
+        key, eq, value = pair.partition("=")
+        if not eq or key not in DQNConfig.__dataclass_fields__:
+            raise SystemExit(f"--critic {pair!r}: expected KEY=VALUE with KEY an agent setting")
+        settings[key] = yaml.safe_load(value)
+    try:
+        DQNConfig.of("dqn", **settings)
+    except ConfigError as e:
+        raise SystemExit(f"--critic: {e}") from None
+    return settings
 
 
 def main() -> None:
@@ -265,12 +342,24 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--refit", type=int, nargs="+", help="further updates of the level's critic")
     p.add_argument("--one-step", type=int, nargs="+", help="updates of a fresh one-step critic")
+    p.add_argument(
+        "--critic",
+        nargs="+",
+        default=[],
+        metavar="KEY=VALUE",
+        help="agent settings of the fresh one-step critic (torso=embed, hidden=[512,512])",
+    )
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args()
+    overrides = critic_settings(args.critic)
     torch.set_num_threads(1)
-    runs = {str(r): coverage(r, args.n, args.seed, args.refit, args.one_step) for r in args.run}
+    runs = {
+        str(r): coverage(r, args.n, args.seed, args.refit, args.one_step, overrides)
+        for r in args.run
+    }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     result = {"n": args.n, "seed": args.seed, "refit": args.refit, "one_step": args.one_step}
+    result["critic"] = overrides
     result["runs"] = runs
     args.out.write_text(json.dumps(result, indent=1))
 

@@ -3,13 +3,15 @@
 Times a Laplacian encoder step (batch of 4 x laplacian.batch_size states, as ALLO takes) and a
 Q-network step (agent.batch_size decisions, online + target forward, Adam) for each
 observation of an env, with the torso `auto` picks (MLP for compact, the cnn torso for the
-rest). `--conv` tries other convolution stacks for the cnn torso without editing the code;
-`--devices cpu cuda` times the same steps on each device (as `device=` places a run).
+rest) or those `--torso` names. `--conv` tries other convolution stacks for the cnn torso
+without editing the code; `--devices cpu cuda` times the same steps on each device (as
+`device=` places a run).
 
     python benchmarks/torso_cost.py --env fourrooms --obs compact grid pixels
     python benchmarks/torso_cost.py --env minigrid --id MiniGrid-DoorKey-16x16-v0 --obs compact grid
     python benchmarks/torso_cost.py --obs grid --conv 16:1,32:2 --conv 8:2
     python benchmarks/torso_cost.py --obs compact grid pixels --devices cpu cuda
+    python benchmarks/torso_cost.py --id MiniGrid-KeyCorridorS3R3-v0 --obs grid --torso cnn embed
 """
 
 from __future__ import annotations
@@ -52,7 +54,7 @@ def time_steps(step: object, repeat: int) -> float:
     return float(np.median(times))
 
 
-def measure(env_cfg: EnvConfig, repeat: int) -> dict[str, object]:
+def measure(env_cfg: EnvConfig, repeat: int, torso: str = "auto") -> dict[str, object]:
     env = build_world(env_cfg, reward_free=True, seed=0)
     spec = env.obs_spec
     lap = LaplacianConfig.of("allo")
@@ -65,7 +67,7 @@ def measure(env_cfg: EnvConfig, repeat: int) -> dict[str, object]:
         states.append(info["state"])
     obs = np.stack([env.obs_of(s) for s in states])
     torch.manual_seed(0)
-    encoder = networks.Encoder(spec, lap.d, lap.hidden)
+    encoder = networks.Encoder(spec, lap.d, lap.hidden, torso)
     enc_opt = torch.optim.Adam(encoder.parameters(), lr=lap.lr)
     x_enc = device.tensor(obs[rng.integers(len(obs), size=4 * lap.batch_size)])
 
@@ -75,8 +77,8 @@ def measure(env_cfg: EnvConfig, repeat: int) -> dict[str, object]:
         loss.backward()
         enc_opt.step()
 
-    q = networks.QNetwork(spec, len(env.action_names), 4, agent.hidden)
-    target = networks.QNetwork(spec, len(env.action_names), 4, agent.hidden)
+    q = networks.QNetwork(spec, len(env.action_names), 4, agent.hidden, torso)
+    target = networks.QNetwork(spec, len(env.action_names), 4, agent.hidden, torso)
     q_opt = torch.optim.Adam(q.parameters(), lr=agent.lr, fused=True)
     x_q = device.tensor(obs[rng.integers(len(obs), size=agent.batch_size)])
     x_next = device.tensor(obs[rng.integers(len(obs), size=agent.batch_size)])
@@ -95,7 +97,7 @@ def measure(env_cfg: EnvConfig, repeat: int) -> dict[str, object]:
         "obs": env_cfg.obs,
         "shape": list(spec.shape),
         "torso": encoder.torso,
-        "conv": [list(c) for c in networks.CONV] if encoder.torso == "cnn" else None,
+        "conv": [list(c) for c in networks.CONV] if encoder.torso != "mlp" else None,
         "encoder_params": sum(p.numel() for p in encoder.parameters()),
         "encoder_step_ms": 1000 * time_steps(encoder_step, repeat),
         "q_step_ms": 1000 * time_steps(q_step, repeat),
@@ -108,6 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--id", default="MiniGrid-DoorKey-16x16-v0", help="env.id for env=minigrid")
     p.add_argument("--obs", nargs="+", default=["compact", "grid", "egocentric", "pixels"])
     p.add_argument("--conv", action="append", type=parse_conv, help="channels:stride,...")
+    p.add_argument("--torso", nargs="+", default=["auto"], help="auto, mlp, cnn, embed")
     p.add_argument("--devices", nargs="+", default=["cpu"], help="cpu, cuda, cuda:N")
     p.add_argument("--repeat", type=int, default=20)
     p.add_argument("--out", type=Path, default=None)
@@ -117,17 +120,19 @@ def main(argv: list[str] | None = None) -> int:
     for name, conv in ((n, c) for n in args.devices for c in args.conv or [networks.CONV]):
         device.use(name)
         networks.CONV = conv
-        for obs in args.obs:
+        for obs, torso in ((o, t) for o in args.obs for t in args.torso):
+            if torso == "embed" and obs not in ("grid", "egocentric"):
+                continue
             overrides: dict[str, object] = {"obs": obs}
             if args.env == "minigrid":
                 overrides["id"] = args.id
             if obs == "egocentric" and args.env == "fourrooms":
                 continue
             cfg = EnvConfig.parse({**defaults(f"env/{args.env}"), **overrides})
-            row = measure(cfg, args.repeat)
+            row = measure(cfg, args.repeat, torso)
             results.append(row)
             print(
-                f"{name:6s} {obs:10s} {str(row['shape']):14s} {row['torso']:4s} conv={row['conv']} "
+                f"{name:6s} {obs:10s} {str(row['shape']):14s} {row['torso']:5s} conv={row['conv']} "
                 f"encoder {row['encoder_step_ms']:7.1f} ms  Q {row['q_step_ms']:6.1f} ms  "
                 f"({row['encoder_params']:,} encoder parameters)",
                 flush=True,

@@ -11,6 +11,7 @@ import torch
 from conftest import TINY, TINY_TASK, lash
 from lash_cli.config.laplacian import LaplacianConfig
 from lash_cli.laplacian.trainer import build_encoder
+from lash_cli.runs import CHECKPOINT, read_checkpoint
 from lash_cli.skills.storage import load_dag
 
 DOORKEY = ["env=doorkey", "env.size=6", "env.max_steps=60", "levels=2"]
@@ -140,15 +141,29 @@ def test_dqn_skills_replay_what_skills_memory_says(timed_run, memory, stored):
 def test_replay_coverage_finds_the_replay_s_decisions_and_agrees_with_skill_gap(timed_run):
     """benchmarks/replay_coverage.py maps every replayed decision to a visited state, finds
     optimal decisions the replay holds, counts a skill's optimal decisions as
-    benchmarks/skill_gap.py does on the same starts, and its refit starts from the level's
-    own critic (no further update: the same decisions)."""
+    benchmarks/skill_gap.py does on the same starts, its refit starts from the level's
+    own critic (no further update: the same decisions), and its one-step fits are measured
+    against the replay's exact one-step purposes with the critic settings asked for."""
     from test_tables import load
 
     run = timed_run("run")
-    got = load("replay_coverage").coverage(run, 8, 0, [0, 50], [50])
+    rc = load("replay_coverage")
+    got = rc.coverage(run, 8, 0, [0, 50], [50], {"hidden": [16]})
     measured = {k: got[k] for k in ("every_decision", "one_decision_left")}
     assert got["refit"]["0"] == measured
     assert got["one_step"]["own"]["decisions"] == got["one_step"]["50"]["decisions"] == 8 * 4
+    assert got["one_step"]["critic"] == {"hidden": [16]}
+    for fit in (got["one_step"]["own"], got["one_step"]["50"]):
+        assert fit["replay_target_std"] > 0 and fit["rms_error"] >= 0 and fit["mean_spread"] > 0
+    # predicting nothing misses by the targets' root mean square, at least their spread
+    dag, experience = load_dag(run / "dag"), read_checkpoint(run / CHECKPOINT)["experience"]
+    shape = (len(rc.level_purpose(dag)[0]), dag.levels[-1].networks[0].n_actions)
+    silent = rc.replay_fit(dag, experience, lambda obs: np.zeros((len(obs), *shape)), 0)
+    assert silent["replay_rms_error"] >= silent["replay_target_std"] > 0
+    assert got["one_step"]["own"]["replay_rms_error"] < silent["replay_rms_error"]
+    assert rc.critic_settings(["hidden=[8, 8]"]) == {"hidden": [8, 8]}
+    with pytest.raises(SystemExit, match="torso"):
+        rc.critic_settings(["torso=mpl"])
     assert got["replay_decisions"] == 800 and got["replay_primitive"] == 1.0
     assert got["replay_states_known"] == 1.0  # one level: its visits are the whole replay's
     every = got["every_decision"]["all"]

@@ -89,6 +89,15 @@ def test_discovery_without_ground_truth(tmp_path: Path) -> None:
     }, figures
 
 
+def test_deep_path_discovers_with_the_embed_torso(tmp_path: Path) -> None:
+    deep = ["agent.torso=embed", "skills.learner=timed", "explorer=latent", "levels=1"]
+    out = lash("discover", *WORLD, "env.obs=grid", *deep, *TINY, "hydra.run.dir=run", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    level = json.loads((tmp_path / "run" / "dag" / "manifest.json").read_text())["levels"][0]
+    assert level["encoder"]["arch"]["torso"] == "embed"
+    assert {n["arch"]["torso"] for n in level["networks"]} == {"embed"}
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [
@@ -96,6 +105,7 @@ def test_discovery_without_ground_truth(tmp_path: Path) -> None:
         (["env=minigrid"], "env.id is missing"),
         (["env=minigrid", "env.id=MiniGrid-Dynamic-Obstacles-5x5-v0"], "cannot run in lash"),
         ([*WORLD, "agent.torso=cnn"], "agent.torso=cnn needs env.obs=grid"),
+        ([*WORLD, "env.obs=pixels", "agent.torso=embed"], "agent.torso=embed needs env.obs=grid"),
         ([*WORLD, "env.task=pickup:ball"], "needs a ball"),
         (["env=fourrooms", "env.obs=egocentric"], "use env=minigrid env.id=MiniGrid-FourRooms"),
         (["env=doorkey", "env.actions=native"], "always has directional moves"),

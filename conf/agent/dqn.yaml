@@ -14,4 +14,4 @@ replay: prioritized    # prioritized (as the paper) | uniform
 per_alpha: 0.6         # prioritized replay: P(i) ∝ (|δ|+ε)^α
 per_beta: 0.4          # importance-weight exponent, annealed to 1 over the learner's run (a task's budget, a level's skills.steps)
 log_every: 100         # gradient steps between loss scalars in TensorBoard
-torso: auto            # auto: MLP for env.obs=compact, the cnn torso for grid, egocentric, pixels | mlp | cnn (every network: Q, Laplacian encoder, RND, DCEO)
+torso: auto            # auto: MLP for env.obs=compact, the cnn torso for grid, egocentric, pixels | mlp | cnn | embed: a learned vector per cell code into the cnn stack, grid and egocentric only (every network: Q, Laplacian encoder, RND, DCEO)

@@ -10,7 +10,7 @@ from lash_cli.config import Section, at_least, one_of, positive, unit, widths
 from lash_cli.core.errors import ConfigError
 
 REPLAYS = ("prioritized", "uniform")
-TORSOS = ("auto", "mlp", "cnn")
+TORSOS = ("auto", "mlp", "cnn", "embed")  # core.networks.TORSOS and auto; config stays torch-free
 
 
 @dataclass(frozen=True)

@@ -236,11 +236,16 @@ class QualityConfig(Section):
 
 
 def check_torso(env: EnvConfig, torso: str) -> None:
-    """The cnn torso needs a grid, egocentric or pixel observation."""
+    """The cnn torso needs a grid, egocentric or pixel observation; the embed torso cells."""
     if torso == "cnn" and env.obs == "compact":
         raise ConfigError(
             "agent.torso=cnn needs env.obs=grid, egocentric or pixels: env.obs=compact is a "
             "flat vector (use agent.torso=auto or mlp)"
+        )
+    if torso == "embed" and env.obs not in ("grid", "egocentric"):
+        raise ConfigError(
+            f"agent.torso=embed needs env.obs=grid or egocentric (it looks up cell codes): "
+            f"env.obs={env.obs} has none (use agent.torso=auto, mlp or cnn)"
         )
 
 

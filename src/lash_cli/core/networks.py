@@ -18,7 +18,7 @@ from torch import nn
 from lash_cli.core import device
 from lash_cli.core.spaces import ObsSpec
 
-TORSOS = ("mlp", "cnn")
+TORSOS = ("mlp", "cnn", "embed")
 
 CENTRE = True
 """Whether cells and pixels are centred (:class:`Centre`); benchmarks switch it off to
@@ -32,17 +32,26 @@ constant (docs/observations.md)."""
 PIXEL_STEM = (16, 4)
 """(channels, kernel and stride) of the pixel torso's first convolution: one output per 4x4
 patch, a MiniGrid cell at the default tile size, so pixels then go through the cells stack."""
+CELL_VOCAB = (11, 6, 4, 67)
+"""How many codes each channel of a cell observation takes, for the embed torso: MiniGrid's
+object and colour indices, the state (a door's, or the agent's direction), and the 4th channel
+(what the agent carries on the grid, its direction in the agent's view)."""
+EMBED = 8
+"""Width of the embed torso's learned vector per cell code."""
 CONV = ((16, 2),)
 """(channels, stride) of the cnn torso's 3x3 convolutions, then the MLP widths. Small on
 purpose: what a step costs on the CPU per design is in docs/observations.md."""
 
 
 def torso_for(spec: ObsSpec, torso: str = "auto") -> str:
-    """The torso a spec gets: an MLP for flat vectors, the cnn torso for cells and pixels."""
+    """The torso a spec gets: an MLP for flat vectors, the cnn torso for cells and pixels
+    (``embed``, asked for, reads cells only)."""
     if torso == "auto":
         return "mlp" if spec.kind == "vector" else "cnn"
     if torso not in TORSOS:
         raise ValueError(f"torso {torso!r} is unknown: allowed auto, {', '.join(TORSOS)}")
+    if torso == "embed" and spec.kind != "cells":
+        raise ValueError(f"the embed torso reads grid or egocentric cells, not {spec.kind}")
     return torso
 
 
@@ -78,6 +87,45 @@ class Cells(nn.Module):
         return x.float().div(CELL_SCALE).permute(0, 3, 1, 2)
 
 
+class Embed(nn.Module):
+    """(B, W, H, C) MiniGrid codes -> (B, EMBED, W, H): each channel's code looks up a learned
+    vector and a cell is the sum of its channels' vectors, so a door that opens or a key that is
+    carried moves its cell as far as any other change does, where :class:`Cells` moves it by a
+    difference of code numbers. Centred as :class:`Centre` centres: minus the cell's mean
+    vector under the code frequencies of the first batch it trains on, so a static background
+    is zero."""
+
+    def __init__(self, shape: Sequence[int], dim: int, centre: bool) -> None:
+        super().__init__()
+        width, height, channels = (int(n) for n in shape)
+        if channels != len(CELL_VOCAB):
+            raise ValueError(f"the embed torso reads {len(CELL_VOCAB)} channels, not {channels}")
+        self.vocab, self.centre = sum(CELL_VOCAB), centre
+        self.table = nn.Embedding(self.vocab, dim)
+        self.offsets: torch.Tensor
+        self.frequency: torch.Tensor
+        self.ready: torch.Tensor
+        offsets = torch.tensor((0, *CELL_VOCAB[:-1])).cumsum(0)
+        self.register_buffer("offsets", offsets)
+        self.register_buffer("frequency", torch.zeros(width, height, self.vocab))
+        self.register_buffer("ready", torch.zeros((), dtype=torch.bool))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        idx = x.long() + self.offsets
+        if self.centre and self.training and x.shape[0] > 1 and not bool(self.ready):
+            cells = torch.arange(idx.shape[1] * idx.shape[2], device=idx.device)
+            flat = (cells.view(1, -1, 1) * self.vocab + idx.flatten(1, 2)).flatten()
+            counts = torch.zeros(self.frequency.numel(), device=idx.device)
+            counts.index_add_(0, flat, torch.ones(flat.shape, device=idx.device))
+            self.frequency.copy_(counts.view_as(self.frequency) / x.shape[0])
+            self.ready.fill_(True)
+        table = self.table.weight
+        h = table[idx].sum(-2)  # indexing: faster per CPU step than nn.Embedding's own call
+        if self.centre:
+            h = h - self.frequency @ table
+        return h.permute(0, 3, 1, 2)
+
+
 class Pixels(nn.Module):
     """(B, H, W, 3) centred pixels -> (B, 3, H, W)."""
 
@@ -99,10 +147,12 @@ def _conv_out(size: int, stride: int) -> int:
 def build(spec: ObsSpec, hidden: Sequence[int], out_dim: int, torso: str = "auto") -> nn.Sequential:
     """Torso layers for ``spec`` followed by a linear layer to ``out_dim`` outputs. Cells and
     pixels are first centred (:class:`Centre`); the cnn torso then scales them (pixels through
-    ``PIXEL_STEM``), ``CONV``, then the MLP widths. Weights are drawn on the CPU, then the
-    network moves to the run's device (:mod:`lash_cli.core.device`)."""
+    ``PIXEL_STEM``), ``CONV``, then the MLP widths. The embed torso looks cells up
+    (:class:`Embed`, centred itself) into the same ``CONV`` stack. Weights are drawn on the CPU,
+    then the network moves to the run's device (:mod:`lash_cli.core.device`)."""
     kind = torso_for(spec, torso)
-    layers: list[nn.Module] = [Centre(spec.shape)] if spec.kind != "vector" and CENTRE else []
+    centred = spec.kind != "vector" and CENTRE and kind != "embed"
+    layers: list[nn.Module] = [Centre(spec.shape)] if centred else []
     if kind == "mlp":
         if spec.kind != "vector":
             layers.append(Flat())
@@ -110,7 +160,10 @@ def build(spec: ObsSpec, hidden: Sequence[int], out_dim: int, torso: str = "auto
     else:
         if spec.kind == "vector":
             raise ValueError("the cnn torso needs a grid, egocentric or pixel observation")
-        if spec.kind == "cells":
+        if kind == "embed":
+            layers.append(Embed(spec.shape, EMBED, CENTRE))
+            channels, size = EMBED, list(spec.shape[:2])
+        elif spec.kind == "cells":
             layers.append(Cells())
             channels, size = spec.shape[-1], list(spec.shape[:2])
         else:
