@@ -394,6 +394,11 @@ def _mean_at(runs: list[dict], *path: str) -> str:
     return _mean(values)
 
 
+def _means(runs: list[dict], at: tuple[str, ...], *keys: str, sep: str = " / ") -> str:
+    """The means over runs of several keys at ``at``, joined by ``sep``."""
+    return sep.join(_mean_at(runs, *at, k) for k in keys)
+
+
 def _held(runs: list[dict], *at: str) -> str:
     """``held share: optimal if held / not`` of a replay_coverage.py split."""
     held, ok, other = (
@@ -446,26 +451,50 @@ def replay_refit() -> str:
     return _table([*header, "last decision: held; optimal if held / not"], rows)
 
 
+ONE_STEP_VARIANTS = {
+    "doorkey16_grid": (),
+    "keycorridor_s3r3": ("embed", "every_node", "every_node_wide"),
+}
+"""The ``--critic`` variants of the one-step fit measured per world (file name suffixes)."""
+
+
 def replay_one_step() -> str:
     """benchmarks/replay_coverage.py --one-step: the level's one-step choice at the starts by
-    its own trained head and by a fresh one-step critic on the same replay (means over the
-    seeds)."""
+    its own trained head and by fresh one-step critics on the same replay (the default
+    network, then each ``--critic`` variant's file), and each fit's error at the starts and on
+    the replay (means over the seeds)."""
     rows = []
     for world in ("doorkey16_grid", "keycorridor_s3r3"):
-        result = _load(f"replay_coverage_one_step_{world}.json")
-        runs = list(result["runs"].values())
-        for fit in ["own", *map(str, result["one_step"])]:
-            name = (
-                "the level's own critic"
-                if fit == "own"
-                else f"one-step only, {_int(int(fit))} updates"
-            )
-            cells = [f"{world} L{runs[0]['level']}", str(len(runs)), name]
-            rows.append(
-                [*cells, _mean_at(runs, "one_step", fit, "optimal"), _held(runs, "one_step", fit)]
-            )
-    header = ["world, level", "seeds", "critic", "optimal"]
-    return _table([*header, "held; optimal if held / not"], rows)
+        files = [f"replay_coverage_one_step_{world}.json"]
+        files += [f"replay_coverage_one_step_{world}_{v}.json" for v in ONE_STEP_VARIANTS[world]]
+        for i, name in enumerate(files):
+            result = _load(name)
+            runs = list(result["runs"].values())
+            parts = [f"{k}={v}" for k, v in result.get("critic", {}).items()]
+            if result.get("every_node"):
+                parts.append(f"every node from {_int(result['every_node'])} other visited states")
+            settings = ", ".join(parts)
+            for fit in (["own"] if i == 0 else []) + list(map(str, result["one_step"])):
+                label = (
+                    "the level's own critic"
+                    if fit == "own"
+                    else f"one-step only, {_int(int(fit))} updates"
+                    + (f", {settings}" if settings else "")
+                )
+                at = ("one_step", fit)
+                cells = [f"{world} L{runs[0]['level']}", str(len(runs)), label]
+                cells += [_mean_at(runs, *at, "optimal"), _held(runs, *at)]
+                cells += [
+                    _means(runs, at, "best_is_skill", "optimal_if_best_is_skill", sep="; "),
+                    _means(runs, at, "rms_error", "median_margin", "mean_spread"),
+                    _means(runs, at, "replay_primitive_rms_error", "replay_primitive_target_std"),
+                    _means(runs, at, "replay_skill_rms_error", "replay_skill_target_std"),
+                ]
+                rows.append(cells)
+    header = ["world, level", "seeds", "critic", "optimal", "held; optimal if held / not"]
+    header += ["best node a skill: share; optimal", "starts: error / margin / spread"]
+    header += ["replay, primitives: error / std", "replay, skill nodes: error / std"]
+    return _table(header, rows)
 
 
 BENCH_TABLES: dict[str, Callable[[], str]] = {

@@ -23,7 +23,9 @@ at the starts with the level's own head with one decision left: whether the hori
 bootstrapped targets are what the fit lacks; it also reports the critic's error on the exact
 one-step values against the margin between the best node and the next. ``--critic KEY=VALUE``
 gives that fresh critic other agent settings (``torso=embed``, ``hidden=[512,512]``): whether
-another network fits what this one does not.
+another network fits what this one does not. ``--every-node M`` trains it instead on every
+node of the action set from M visited states other than the starts, each with its exact
+outcome: whether a replay that held every node of the states it saw would rank the starts'.
 
     python benchmarks/replay_coverage.py --run <discover run> [--run ...] --out results/x.json
 """
@@ -213,7 +215,7 @@ def one_step(
     (root mean square over the nodes, less the mean error over them, which changes no ranking)
     against the margin between the best node and the best one that is not optimal and the
     spread between the best and the worst: where the error exceeds the margin, it cannot rank."""
-    ok, hold, error, margin, spread = [], [], [], [], []
+    ok, hold, error, margin, spread, best_skill = [], [], [], [], [], []
     for skill in (s for s in dag.skills if s.level == dag.n_levels):
         value = purpose(dag, env, skill)
         for start in starts:
@@ -223,19 +225,23 @@ def one_step(
             obs = env.obs_of(start)
             predicted = predict(skill, obs)
             ok.append(bool(top[int(predicted.argmax())]))
+            best_skill.append(not any(dag.is_primitive(int(a)) for a in np.flatnonzero(top)))
             hold.append(any(held[obs.tobytes(), a] for a in np.flatnonzero(top)))
             miss = predicted - q
             error.append(float(np.sqrt(np.mean((miss - miss.mean()) ** 2))))
             spread.append(float(q.max() - q.min()))
             if not top.all():
                 margin.append(float(q.max() - q[~top].max()))
-    o, h = np.array(ok), np.array(hold)
+    o, h, k = np.array(ok), np.array(hold), np.array(best_skill)
     return {
         "decisions": len(o),
         "optimal": share(o),
         "held_share": share(h),
         "optimal_if_held": share(o[h]),
         "optimal_if_not_held": share(o[~h]),
+        "best_is_skill": share(k),
+        "optimal_if_best_is_skill": share(o[k]),
+        "optimal_if_best_is_primitive": share(o[~k]),
         "rms_error": float(np.mean(error)),
         "median_margin": float(np.median(margin)) if margin else None,
         "mean_spread": float(np.mean(spread)),
@@ -256,10 +262,13 @@ def replay_fit(
     target = eigen.batch(nxt) - eigen.batch(obs)
     nodes = np.asarray(experience["action"][idx], np.int64)
     predicted = np.take_along_axis(q_one(obs), nodes[:, None, None], axis=2)[..., 0]
-    return {
-        "replay_rms_error": float(np.sqrt(np.mean((predicted - target) ** 2))),
-        "replay_target_std": float(target.std()),
-    }
+    primitive = np.array([dag.is_primitive(int(a)) for a in nodes])
+    fit = {}
+    for name, rows in (("", slice(None)), ("_primitive", primitive), ("_skill", ~primitive)):
+        miss, y = predicted[rows] - target[rows], target[rows]
+        fit[f"replay{name}_rms_error"] = float(np.sqrt(np.mean(miss**2))) if y.size else None
+        fit[f"replay{name}_target_std"] = float(y.std()) if y.size else None
+    return fit
 
 
 def own_q_one(dag: SkillDAG, obs: np.ndarray) -> np.ndarray:
@@ -267,6 +276,30 @@ def own_q_one(dag: SkillDAG, obs: np.ndarray) -> np.ndarray:
     skills, _ = level_purpose(dag)
     values = dag.levels[-1].networks[0].values(obs)
     return values[:, [s.q_head(1) for s in skills]]
+
+
+def every_node(
+    dag: SkillDAG,
+    env: Any,
+    truth: GroundTruth,
+    visits: Counter,
+    starts: list,
+    n: int,
+    agent: DQNConfig,
+    seed: int,
+) -> dict:
+    """A replay's contents, as ``experience``, that holds every node of the last level's action
+    set from each of ``n`` visited states other than the starts, with its exact outcome: the
+    data a replay with complete node coverage of those states would hold."""
+    others = Counter({s: c for s, c in visits.items() if s not in set(starts)})
+    states = draw_starts(others, n, np.random.default_rng(seed + 1))
+    n_nodes = dag.levels[-1].networks[0].n_actions
+    replay = make_replay(agent.replace(buffer_size=len(states) * n_nodes), dag.spec)
+    for state in states:
+        s, obs = truth.id(state), env.obs_of(state)
+        for node in range(n_nodes):
+            replay.add(obs, node, 0.0, env.obs_of(truth.states[truth.next(s, node)]), False)
+    return replay.state_dict()
 
 
 def fresh_values(critic: Critic, order: list[int], skill: Skill, obs: np.ndarray) -> np.ndarray:
@@ -281,6 +314,7 @@ def coverage(
     updates: list[int] | None = None,
     fresh: list[int] | None = None,
     critic_overrides: dict[str, Any] | None = None,
+    all_nodes: int = 0,
 ) -> dict[str, Any]:
     cfg = OmegaConf.to_container(OmegaConf.load(run / "config.yaml"), resolve=True)
     assert isinstance(cfg, dict)
@@ -311,10 +345,14 @@ def coverage(
         order = sorted(s.head for s in dag.skills if s.level == dag.n_levels)
         fit = DQNConfig.parse({**agent.to_dict(), **(critic_overrides or {})}, "agent")
         result["one_step"]["critic"] = critic_overrides or {}
-        for k, critic in train(dag, fit, experience, 1, fresh, seed):
+        data = experience
+        if all_nodes:
+            data = every_node(dag, env, truth, visits, starts, all_nodes, fit, seed)
+            result["one_step"]["every_node_states"] = all_nodes
+        for k, critic in train(dag, fit, data, 1, fresh, seed):
             predict = partial(fresh_values, critic, order)
             fitted = one_step(dag, env, truth, starts, held, predict)
-            fitted |= replay_fit(dag, experience, critic.q_values, seed)
+            fitted |= replay_fit(dag, data, critic.q_values, seed)
             result["one_step"][str(k)] = fitted
     print(run, json.dumps(result))
     return result
@@ -349,17 +387,26 @@ def main() -> None:
         metavar="KEY=VALUE",
         help="agent settings of the fresh one-step critic (torso=embed, hidden=[512,512])",
     )
+    p.add_argument(
+        "--every-node",
+        type=int,
+        default=0,
+        metavar="M",
+        help="train the one-step critic on every node from M visited states, not on the replay",
+    )
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args()
     overrides = critic_settings(args.critic)
     torch.set_num_threads(1)
     runs = {
-        str(r): coverage(r, args.n, args.seed, args.refit, args.one_step, overrides)
+        str(r): coverage(
+            r, args.n, args.seed, args.refit, args.one_step, overrides, args.every_node
+        )
         for r in args.run
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     result = {"n": args.n, "seed": args.seed, "refit": args.refit, "one_step": args.one_step}
-    result["critic"] = overrides
+    result["critic"], result["every_node"] = overrides, args.every_node
     result["runs"] = runs
     args.out.write_text(json.dumps(result, indent=1))
 

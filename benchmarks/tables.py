@@ -93,6 +93,7 @@ TABLES: dict[str, Spec] = {
             "presets_keycorridor_s3r3_deep.csv",
             "presets_keycorridor_s3r3_rnd_dceo.csv",
             "presets_keycorridor_s3r3_dqn_total.csv",
+            "presets_keycorridor_s3r3_total.csv",
         ),
         variant=lambda name, row: _lash_variant(name, row, "presets_keycorridor_s3r3_deep.csv"),
     ),

@@ -155,12 +155,25 @@ def test_replay_coverage_finds_the_replay_s_decisions_and_agrees_with_skill_gap(
     assert got["one_step"]["critic"] == {"hidden": [16]}
     for fit in (got["one_step"]["own"], got["one_step"]["50"]):
         assert fit["replay_target_std"] > 0 and fit["rms_error"] >= 0 and fit["mean_spread"] > 0
+        assert fit["best_is_skill"] is not None and fit["replay_primitive_rms_error"] >= 0
     # predicting nothing misses by the targets' root mean square, at least their spread
     dag, experience = load_dag(run / "dag"), read_checkpoint(run / CHECKPOINT)["experience"]
     shape = (len(rc.level_purpose(dag)[0]), dag.levels[-1].networks[0].n_actions)
     silent = rc.replay_fit(dag, experience, lambda obs: np.zeros((len(obs), *shape)), 0)
     assert silent["replay_rms_error"] >= silent["replay_target_std"] > 0
     assert got["one_step"]["own"]["replay_rms_error"] < silent["replay_rms_error"]
+    # --every-node: each node once from each of M visited states that are not starts
+    env_cfg = rc.EnvConfig.parse(dict(rc.OmegaConf.load(run / "config.yaml")["env"]), "env")
+    env = rc.make_env(env_cfg, reward_free=True, seed=0)
+    truth = rc.GroundTruth(rc.Walker(env, dag, max_node_steps=1000))
+    visits = rc.run_visits(run)
+    starts = rc.draw_starts(visits, 8, np.random.default_rng(0))
+    data = rc.every_node(dag, env, truth, visits, starts, 6, rc.DQNConfig.of("dqn"), 0)
+    nodes = dag.levels[-1].networks[0].n_actions
+    assert data["position"][1] == 6 * nodes
+    assert list(data["action"]) == list(range(nodes)) * 6
+    start_obs = {env.obs_of(s).tobytes() for s in starts}
+    assert not start_obs & {o.tobytes() for o in data["obs"]}
     assert rc.critic_settings(["hidden=[8, 8]"]) == {"hidden": [8, 8]}
     with pytest.raises(SystemExit, match="torso"):
         rc.critic_settings(["torso=mpl"])
