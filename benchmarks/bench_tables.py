@@ -401,10 +401,8 @@ def _means(runs: list[dict], at: tuple[str, ...], *keys: str, sep: str = " / ") 
 
 def _held(runs: list[dict], *at: str) -> str:
     """``held share: optimal if held / not`` of a replay_coverage.py split."""
-    held, ok, other = (
-        _mean_at(runs, *at, k) for k in ("held_share", "optimal_if_held", "optimal_if_not_held")
-    )
-    return f"{held}: {ok} / {other}"
+    held = _mean_at(runs, *at, "held_share")
+    return f"{held}: {_means(runs, at, 'optimal_if_held', 'optimal_if_not_held')}"
 
 
 def replay_coverage() -> str:
