@@ -14,10 +14,11 @@ TORCH = "torch==2.13.0"
 @nox.session
 def tests(session: nox.Session) -> None:
     """The default test suite on two workers (fast; long experiments live in benchmarks/), with
-    the SLURM and Ray launcher plugins so their configs are composed for real."""
+    the SLURM and Ray launcher plugins so their configs are composed for real; the slowest
+    tests are listed at the end, to keep the suite's time in view."""
     session.install(TORCH)
     session.install("-e", ".[dev,slurm,ray]")
-    args = session.posargs or ["-n", "2"]
+    args = session.posargs or ["-n", "2", "--durations=15"]
     session.run("pytest", *args, env={"OPENBLAS_NUM_THREADS": "1"})
 
 
