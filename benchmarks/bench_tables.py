@@ -469,6 +469,9 @@ def replay_one_step() -> str:
             result = _load(name)
             runs = list(result["runs"].values())
             parts = [f"{k}={v}" for k, v in result.get("critic", {}).items()]
+            if result.get("conv"):
+                stack = ", ".join(f"{c}:{st}" for c, st in result["conv"])
+                parts.append(f"convolutions (channels:stride) {stack}")
             if result.get("every_node"):
                 parts.append(f"every node from {_int(result['every_node'])} other visited states")
             settings = ", ".join(parts)

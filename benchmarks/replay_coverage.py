@@ -22,7 +22,9 @@ target is the one-step ``f(s') − f(s)`` alone) on the same replay, and compare
 at the starts with the level's own head with one decision left: whether the horizon and the
 bootstrapped targets are what the fit lacks; it also reports the critic's error on the exact
 one-step values against the margin between the best node and the next. ``--critic KEY=VALUE``
-gives that fresh critic other agent settings (``torso=embed``, ``hidden=[512,512]``): whether
+gives that fresh critic other agent settings (``torso=embed``, ``hidden=[512,512]``), and
+``--conv 16:1`` another convolution stack for its cnn torso (channels:stride, as
+``benchmarks/torso_cost.py --conv``; the default is one 16-channel stride-2 convolution): whether
 another network fits what this one does not. ``--every-node M`` trains it instead on every
 node of the action set from M visited states other than the starts, each with its exact
 outcome: whether a replay that held every node of the states it saw would rank the starts'.
@@ -36,6 +38,7 @@ import argparse
 import json
 from collections import Counter
 from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -48,6 +51,7 @@ from omegaconf import OmegaConf
 from lash_cli.agents.learner import Critic, Head, LinearSchedule, OffPolicyLearner, make_replay
 from lash_cli.config.agent import DQNConfig
 from lash_cli.config.env import EnvConfig
+from lash_cli.core import networks
 from lash_cli.core.errors import ConfigError
 from lash_cli.envs import make_env
 from lash_cli.runs import CHECKPOINT, read_checkpoint
@@ -57,6 +61,7 @@ from lash_cli.skills.purpose import EigenPurpose, PurposeReward
 from lash_cli.skills.stats import GroundTruth, optimal_value, purpose
 from lash_cli.skills.storage import load_dag
 from skill_gap import POSITION, draw_starts, run_visits
+from torso_cost import parse_conv
 
 INTERACTIONS = ("pickup", "drop", "toggle")
 REPLAY_SAMPLE = 4096  # replayed decisions on which a one-step critic's fit is measured
@@ -160,19 +165,42 @@ def level_purpose(dag: SkillDAG) -> tuple[list[Skill], EigenPurpose]:
     return skills, eigen
 
 
+Conv = tuple[tuple[int, int], ...]
+
+
+@contextmanager
+def conv_stack(conv: Conv | None) -> Iterator[None]:
+    """Networks built inside use ``conv`` as the cnn torso's convolutions (None: the default);
+    the DAG's own networks, loaded outside, keep the stack they were trained with."""
+    saved = networks.CONV
+    networks.CONV = conv or saved
+    try:
+        yield
+    finally:
+        networks.CONV = saved
+
+
 def train(
-    dag: SkillDAG, agent: DQNConfig, experience: dict, horizon: int, updates: list[int], seed: int
+    dag: SkillDAG,
+    agent: DQNConfig,
+    experience: dict,
+    horizon: int,
+    updates: list[int],
+    seed: int,
+    conv: Conv | None = None,
 ) -> Iterator[tuple[int, Critic]]:
     """A critic of the last level's skills, ``horizon`` heads per skill, trained on the replay
     with the level's eigen-purposes; yields it after each number of ``updates``. With
     ``horizon=option_length`` it starts from the level's own trained critic, with 1 it is a
-    fresh one-step regression of ``f(s') − f(s)`` (nothing bootstrapped)."""
+    fresh one-step regression of ``f(s') − f(s)`` (nothing bootstrapped), its torso's
+    convolutions ``conv``."""
     level = dag.levels[-1]
     skills, eigen = level_purpose(dag)
     if len(level.networks) != 1 or not all(s.timed for s in skills):
         raise SystemExit("--refit and --one-step need skills.learner=timed, network=multihead")
     net = level.networks[0]
-    critic = Critic(dag.spec, net.n_actions, len(skills) * horizon, agent, seed, horizon)
+    with conv_stack(conv):
+        critic = Critic(dag.spec, net.n_actions, len(skills) * horizon, agent, seed, horizon)
     if horizon == skills[0].option_length:
         critic.q.load_state_dict(net.state_dict())
         critic.target.load_state_dict(net.state_dict())
@@ -315,6 +343,7 @@ def coverage(
     fresh: list[int] | None = None,
     critic_overrides: dict[str, Any] | None = None,
     all_nodes: int = 0,
+    conv: Conv | None = None,
 ) -> dict[str, Any]:
     cfg = OmegaConf.to_container(OmegaConf.load(run / "config.yaml"), resolve=True)
     assert isinstance(cfg, dict)
@@ -349,7 +378,7 @@ def coverage(
         if all_nodes:
             data = every_node(dag, env, truth, visits, starts, all_nodes, fit, seed)
             result["one_step"]["every_node_states"] = all_nodes
-        for k, critic in train(dag, fit, data, 1, fresh, seed):
+        for k, critic in train(dag, fit, data, 1, fresh, seed, conv):
             predict = partial(fresh_values, critic, order)
             fitted = one_step(dag, env, truth, starts, held, predict)
             fitted |= replay_fit(dag, data, critic.q_values, seed)
@@ -388,6 +417,12 @@ def main() -> None:
         help="agent settings of the fresh one-step critic (torso=embed, hidden=[512,512])",
     )
     p.add_argument(
+        "--conv",
+        type=parse_conv,
+        metavar="C:S,...",
+        help="the fresh one-step critic's convolutions, channels:stride (16:1)",
+    )
+    p.add_argument(
         "--every-node",
         type=int,
         default=0,
@@ -400,13 +435,14 @@ def main() -> None:
     torch.set_num_threads(1)
     runs = {
         str(r): coverage(
-            r, args.n, args.seed, args.refit, args.one_step, overrides, args.every_node
+            r, args.n, args.seed, args.refit, args.one_step, overrides, args.every_node, args.conv
         )
         for r in args.run
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     result = {"n": args.n, "seed": args.seed, "refit": args.refit, "one_step": args.one_step}
     result["critic"], result["every_node"] = overrides, args.every_node
+    result["conv"] = None if args.conv is None else [list(c) for c in args.conv]
     result["runs"] = runs
     args.out.write_text(json.dumps(result, indent=1))
 

@@ -186,6 +186,28 @@ def test_replay_coverage_finds_the_replay_s_decisions_and_agrees_with_skill_gap(
     assert every["optimal"] == pytest.approx(pooled)
 
 
+def test_replay_coverage_builds_its_fresh_critic_on_the_convolutions_asked_for():
+    """--conv: the fresh one-step critic's cnn torso has the asked convolutions, and networks
+    built after it (a DAG's own, loaded from disk) the default stack again."""
+    from lash_cli.core import networks
+    from lash_cli.core.spaces import ObsSpec
+    from test_tables import load
+
+    rc = load("replay_coverage")
+    spec = ObsSpec((7, 7, 4), "uint8", "cells")
+    default = networks.CONV
+
+    def convs(net: torch.nn.Module) -> list[tuple[int, int]]:
+        layers = [m for m in net.modules() if isinstance(m, torch.nn.Conv2d)]
+        return [(m.out_channels, m.stride[0]) for m in layers]
+
+    with rc.conv_stack(rc.parse_conv("4:1,8:2")):
+        asked = rc.Critic(spec, 5, 2, rc.DQNConfig.of("dqn"), 0)
+    assert convs(asked.q) == convs(asked.target) == [(4, 1), (8, 2)]
+    assert networks.CONV is default  # restored
+    assert convs(networks.QNetwork(spec, 5, 2, [16], "cnn")) == list(default)
+
+
 def test_timed_skills_reward_a_level_in_units_of_its_longest_decision(tmp_path):
     """skills.reward_unit=decision divides level l's eigen-purpose by L^(l-1) more than step
     does, and only there: level 1, and the planned learner, are the same."""
