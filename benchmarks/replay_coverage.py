@@ -320,6 +320,8 @@ def every_node(
     set from each of ``n`` visited states other than the starts, with its exact outcome: the
     data a replay with complete node coverage of those states would hold."""
     others = Counter({s: c for s, c in visits.items() if s not in set(starts)})
+    if len(others) < n:
+        raise SystemExit(f"--every-node {n}: the run visited only {len(others)} other states")
     states = draw_starts(others, n, np.random.default_rng(seed + 1))
     n_nodes = dag.levels[-1].networks[0].n_actions
     replay = make_replay(agent.replace(buffer_size=len(states) * n_nodes), dag.spec)

@@ -174,6 +174,8 @@ def test_replay_coverage_finds_the_replay_s_decisions_and_agrees_with_skill_gap(
     assert list(data["action"]) == list(range(nodes)) * 6
     start_obs = {env.obs_of(s).tobytes() for s in starts}
     assert not start_obs & {o.tobytes() for o in data["obs"]}
+    with pytest.raises(SystemExit, match="visited only"):
+        rc.every_node(dag, env, truth, visits, starts, len(visits), rc.DQNConfig.of("dqn"), 0)
     assert rc.critic_settings(["hidden=[8, 8]"]) == {"hidden": [8, 8]}
     with pytest.raises(SystemExit, match="torso"):
         rc.critic_settings(["torso=mpl"])
