@@ -451,7 +451,13 @@ def replay_refit() -> str:
 
 ONE_STEP_VARIANTS = {
     "doorkey16_grid": (),
-    "keycorridor_s3r3": ("embed", "every_node", "every_node_wide", "every_node_conv"),
+    "keycorridor_s3r3": (
+        "embed",
+        "every_node",
+        "every_node_6k",
+        "every_node_wide",
+        "every_node_conv",
+    ),
 }
 """The ``--critic`` variants of the one-step fit measured per world (file name suffixes)."""
 
