@@ -79,9 +79,10 @@ def _lash_variant(name: str, row: dict[str, str], deep: str) -> str:
 TABLES: dict[str, Spec] = {
     "doorkey16_frontier": Spec(("doorkey16_frontier.csv",)),
     "doorkey16_grid_lash": Spec(("doorkey16_grid_lash.csv",)),
-    # the same MDP and observation: the deep path against the defaults and DQN at equal total
+    # the same MDP and observation: the deep path against the defaults, DQN and RND at equal
+    # total steps
     "doorkey16_grid_deep": Spec(
-        ("doorkey16_grid_lash.csv", "doorkey16_grid_deep.csv"),
+        ("doorkey16_grid_lash.csv", "doorkey16_grid_deep.csv", "doorkey16_grid_total.csv"),
         variant=lambda name, row: _lash_variant(name, row, "doorkey16_grid_deep.csv"),
     ),
     "lavacrossing_s9n1": Spec(
@@ -119,6 +120,7 @@ TABLES: dict[str, Spec] = {
             "presets_multiroom_n4s5_deep.csv",
             "presets_multiroom_n4s5_rnd_dceo.csv",
             "presets_multiroom_n4s5_dqn_total.csv",
+            "presets_multiroom_n4s5_total.csv",
             "presets_frontier.csv",
         ),
         keep=lambda row: row["id"] == "MiniGrid-MultiRoom-N4-S5-v1",
