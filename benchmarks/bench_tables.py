@@ -459,7 +459,19 @@ ONE_STEP_VARIANTS = {
         "every_node_conv",
     ),
 }
-"""The ``--critic`` variants of the one-step fit measured per world (file name suffixes)."""
+"""The variants of the one-step fit measured per world (``--critic``, ``--conv``,
+``--every-node``; file name suffixes)."""
+
+
+def _one_step_settings(result: dict) -> str:
+    """What a replay_coverage.py --one-step file changed in the fresh critic or its data."""
+    parts = [f"{k}={v}" for k, v in result.get("critic", {}).items()]
+    if result.get("conv"):
+        stack = ", ".join(f"{c}:{st}" for c, st in result["conv"])
+        parts.append(f"convolutions (channels:stride) {stack}")
+    if result.get("every_node"):
+        parts.append(f"every node from {_int(result['every_node'])} other visited states")
+    return "".join(f", {p}" for p in parts)
 
 
 def replay_one_step() -> str:
@@ -474,19 +486,12 @@ def replay_one_step() -> str:
         for i, name in enumerate(files):
             result = _load(name)
             runs = list(result["runs"].values())
-            parts = [f"{k}={v}" for k, v in result.get("critic", {}).items()]
-            if result.get("conv"):
-                stack = ", ".join(f"{c}:{st}" for c, st in result["conv"])
-                parts.append(f"convolutions (channels:stride) {stack}")
-            if result.get("every_node"):
-                parts.append(f"every node from {_int(result['every_node'])} other visited states")
-            settings = ", ".join(parts)
+            settings = _one_step_settings(result)
             for fit in (["own"] if i == 0 else []) + list(map(str, result["one_step"])):
                 label = (
                     "the level's own critic"
                     if fit == "own"
-                    else f"one-step only, {_int(int(fit))} updates"
-                    + (f", {settings}" if settings else "")
+                    else f"one-step only, {_int(int(fit))} updates{settings}"
                 )
                 at = ("one_step", fit)
                 cells = [f"{world} L{runs[0]['level']}", str(len(runs)), label]
