@@ -4,6 +4,7 @@ import itertools
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from hydra import compose, initialize_config_dir
@@ -14,6 +15,7 @@ from lash_cli.config import config_dir
 from lash_cli.config.discover import DiscoverConfig
 from lash_cli.config.evaluate import EvaluateConfig
 from lash_cli.config.task import TaskRunConfig
+from lash_cli.core.errors import ConfigError
 
 ROOT = config_dir()
 README = Path(__file__).resolve().parents[1] / "README.md"
@@ -154,3 +156,35 @@ def test_ray_launcher_composes_with_the_plugin():
     # the plugin's 75 MB default is refused by ray when joining a running cluster
     assert "object_store_memory" in launcher.ray.init
     assert launcher.ray.init.object_store_memory is None
+
+
+@pytest.mark.parametrize(
+    "baseline, env, expected",
+    [
+        ("dqn", ["env=doorkey", "env.size=5"], (0.0, 1.0)),
+        ("dceo", ["env=doorkey", "env.size=5"], (0.0, 1.0)),
+        ("dqn", ["env=minigrid", "env.id=MiniGrid-Empty-5x5-v0"], (-1.0, 1.0)),
+    ],
+)
+def test_clip_targets_bounds_the_task_critic_by_the_tasks_return(baseline, env, expected):
+    """A predicate task pays 1 once; MiniGrid's own reward (env.task=reward) also -1."""
+    from lash_cli.envs import make_env
+    from lash_cli.skills.dag import SkillDAG
+    from lash_cli.tasks import build_agent
+
+    for clip in (False, True):
+        overrides = [f"baseline={baseline}", *env, f"agent.clip_targets={str(clip).lower()}"]
+        run = parse("baseline", composed("baseline", overrides))
+        world = make_env(run.env, reward_free=False, seed=0, max_states=100)
+        dag = SkillDAG(world.spec_dict(), world.action_names, world.state_fields, world.obs_spec)
+        agent = build_agent(
+            run, world, dag, len(world.action_names), np.random.default_rng(0), None
+        )
+        critic = agent.learner.heads["main"].critic
+        assert critic.value_range == (expected if clip else None)
+
+
+def test_clip_targets_refuses_rnd_whose_bonus_has_no_bound():
+    cfg = composed("baseline", ["baseline=rnd", "agent.clip_targets=true"])
+    with pytest.raises(ConfigError, match=r"agent.clip_targets=true .* baseline=rnd"):
+        parse("baseline", cfg)

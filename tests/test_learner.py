@@ -3,6 +3,7 @@ logging and checkpoint."""
 
 import numpy as np
 import pytest
+import torch
 
 from lash_cli.agents.learner import Critic, Head, LinearSchedule, OffPolicyLearner, make_replay
 from lash_cli.buffers import PrioritizedReplayBuffer, ReplayBuffer
@@ -69,6 +70,32 @@ def test_a_time_aware_critic_learns_the_exact_finite_horizon_values():
     assert q[0].argmax() == 0 and q[1].argmax() == 1
     with pytest.raises(ValueError, match="groups of horizon=3"):
         Critic(ObsSpec.vector(4), 2, 4, cfg, seed=0, horizon=3)
+
+
+def test_clipped_targets_stop_a_self_loop_from_holding_an_overestimate():
+    """s0 --a0 (r=0)--> s0 loops, s0 --a1 (r=1)--> end: Q(s0) <= 1. From an overestimate of
+    +3 everywhere, the loop's target is γ times its own value, so without the clip it decays
+    only by γ per target copy; clipped to the return's range it is within it after one."""
+    cfg = DQNConfig.of("dqn", hidden=[32], lr=3e-3, gamma=GAMMA, batch_size=32, target_update=50)
+    eye = np.eye(3, dtype=np.float32)
+    buf = ReplayBuffer(64, spec=S3)
+    buf.add(eye[0], 0, np.array([0.0]), eye[0], False, 1)
+    buf.add(eye[0], 1, np.array([1.0]), eye[1], True, 1)
+    q0 = {}
+    for value_range in (None, (0.0, 1.0)):
+        critic = Critic(S3, 2, 1, cfg, seed=0, value_range=value_range)
+        last = [m for m in critic.q.modules() if isinstance(m, torch.nn.Linear)][-1]
+        with torch.no_grad():
+            last.bias += 3.0
+        critic.target.load_state_dict(critic.q.state_dict())
+        rng = np.random.default_rng(0)
+        for _ in range(200):
+            batch = buf.sample(32, rng)
+            critic.update(batch, batch.reward)
+        q0[value_range] = critic.q_values(eye[:1])[0, 0]
+    assert q0[None][0] > 1.5 and q0[None].argmax() == 0  # the greedy policy loops
+    assert q0[(0.0, 1.0)][0] < 1.05 and abs(q0[(0.0, 1.0)][1] - 1.0) < 0.05
+    assert q0[(0.0, 1.0)].argmax() == 1
 
 
 class Constant:

@@ -55,6 +55,7 @@ def build_agent(
     log: LogFn,
 ) -> TaskAgent:
     spec = env.obs_spec
+    value_range = cfg.env.return_range if cfg.agent.clip_targets else None
     if cfg.method in ("random", "lash_random_walk"):
         return RandomAgent(n_actions, rng)
     if cfg.method == "frontier":
@@ -62,10 +63,25 @@ def build_agent(
     if cfg.method == "dceo":
         assert cfg.dceo is not None
         return DCEOAgent(
-            spec, n_actions, cfg.dceo, cfg.agent, cfg.train, cfg.budget, cfg.seed, rng, log
+            spec,
+            n_actions,
+            cfg.dceo,
+            cfg.agent,
+            cfg.train,
+            cfg.budget,
+            cfg.seed,
+            rng,
+            log,
+            value_range,
         )
-    relabel = RND(spec, cfg.rnd, cfg.seed + 7, cfg.agent.torso) if cfg.rnd is not None else None
-    return DQNAgent(spec, n_actions, cfg.agent, cfg.train, cfg.budget, cfg.seed, rng, relabel, log)
+    if cfg.rnd is not None:
+        relabel = RND(spec, cfg.rnd, cfg.seed + 7, cfg.agent.torso)
+        return DQNAgent(
+            spec, n_actions, cfg.agent, cfg.train, cfg.budget, cfg.seed, rng, relabel, log
+        )
+    return DQNAgent(
+        spec, n_actions, cfg.agent, cfg.train, cfg.budget, cfg.seed, rng, None, log, value_range
+    )
 
 
 def evaluate_policy(

@@ -103,6 +103,11 @@ class Critic:
     SMDP update: ``y = r + (1 - done) γ^k Q'(s', argmax_a Q(s', a))``, Huber loss, gradient
     clipping, a hard target copy every ``target_update`` updates.
 
+    ``value_range=(lo, hi)`` clips ``y`` to the values the return can take. Without it, a
+    decision that leaves the state as it was (toggle or pickup where nothing is) bootstraps on
+    its own state's estimate: any overestimate there feeds back at ``γ^k`` per loop and drifts
+    above anything the task can pay, until the greedy policy loops on it.
+
     ``horizon=L > 0`` makes it a finite-horizon, undiscounted critic, the exact target of a skill
     that makes ``L`` decisions: heads come in groups of ``L``, head ``g·L + t − 1`` is
     ``Q_t(s, a)`` with ``t`` decisions left, and ``y = r_g + (1 - done) Q'_{t-1}(s', ·)`` with
@@ -117,10 +122,11 @@ class Critic:
         cfg: DQNConfig,
         seed: int,
         horizon: int = 0,
+        value_range: tuple[float, float] | None = None,
     ) -> None:
         if horizon and n_heads % horizon:
             raise ValueError(f"{n_heads} heads are not groups of horizon={horizon}")
-        self.cfg, self.horizon = cfg, horizon
+        self.cfg, self.horizon, self.value_range = cfg, horizon, value_range
         torch.manual_seed(seed)
         self.q = QNetwork(spec, n_actions, n_heads, cfg.hidden, cfg.torso)
         self.target = QNetwork(spec, n_actions, n_heads, cfg.hidden, cfg.torso)
@@ -160,6 +166,8 @@ class Critic:
                 r = r.repeat_interleave(self.horizon, dim=1)
                 next_value = self._one_decision_fewer(next_value)
             y = r + discount[:, None] * next_value
+            if self.value_range is not None:
+                y = y.clamp(*self.value_range)
         q_all = self.q(obs)
         index = action.view(-1, 1, 1).expand(-1, q_all.shape[1], 1)
         q_taken = q_all.gather(-1, index).squeeze(-1)

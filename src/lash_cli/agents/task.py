@@ -108,9 +108,11 @@ class DQNAgent:
         rng: np.random.Generator,
         relabel: Relabel | None = None,
         log: LogFn | None = None,
+        value_range: tuple[float, float] | None = None,
     ) -> None:
         self.n_actions = n_actions
-        head = Head(Critic(spec, n_actions, 1, cfg, seed), relabel or TaskReward())
+        critic = Critic(spec, n_actions, 1, cfg, seed, value_range=value_range)
+        head = Head(critic, relabel or TaskReward())
         self.learner = OffPolicyLearner(
             {"main": head},
             make_replay(cfg, spec),

@@ -32,6 +32,7 @@ class DQNConfig(Section):
     per_beta: Annotated[float, unit()]
     log_every: Annotated[int, at_least(1)]
     torso: Annotated[str, one_of(*TORSOS)]
+    clip_targets: bool
 
     def check(self, prefix: str) -> None:
         if self.buffer_size < self.batch_size:

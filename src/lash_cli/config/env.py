@@ -118,6 +118,13 @@ class EnvConfig(Section):
             )
 
     @property
+    def return_range(self) -> tuple[float, float]:
+        """The values an episode's task return can take. Every task pays once, when it ends
+        the episode: a predicate task 1; MiniGrid's own reward at most 1 (1 - 0.9 t/T at the
+        goal) and -1 where a world punishes (a collision in Dynamic-Obstacles)."""
+        return (-1.0, 1.0) if self.task == "reward" else (0.0, 1.0)
+
+    @property
     def per_episode(self) -> bool:
         """Whether every episode draws a new layout (``env.layout_seed=episode``)."""
         return self.layout_seed == EPISODE

@@ -13,6 +13,7 @@ from lash_cli.config import Section, at_least, device_name, one_of
 from lash_cli.config.agent import DQNConfig, TrainConfig
 from lash_cli.config.baseline import BaselineConfig, DCEOConfig, RNDConfig
 from lash_cli.config.env import EnvConfig, QualityConfig, check_torso
+from lash_cli.core.errors import ConfigError
 
 ACTION_SETS = ("augmented", "options", "primitives")
 MODES = ("dqn", "random_walk")
@@ -56,6 +57,14 @@ class SolveCommand(TaskCommand):
 class BaselineCommand(TaskCommand):
     baseline: BaselineConfig
     equal_total: str | int | None
+
+    def check(self, prefix: str) -> None:
+        super().check(prefix)
+        if self.agent.clip_targets and self.baseline.rnd is not None:
+            raise ConfigError(
+                "agent.clip_targets=true bounds the task reward's return, and baseline=rnd adds "
+                "a novelty bonus without a bound: leave agent.clip_targets=false for rnd"
+            )
 
 
 @dataclass(frozen=True)
