@@ -166,14 +166,17 @@ def test_ray_launcher_composes_with_the_plugin():
         ("dqn", ["env=minigrid", "env.id=MiniGrid-Empty-5x5-v0"], (-1.0, 1.0)),
     ],
 )
-def test_clip_targets_bounds_the_task_critic_by_the_tasks_return(baseline, env, expected):
-    """A predicate task pays 1 once; MiniGrid's own reward (env.task=reward) also -1."""
+def test_the_task_critic_takes_its_target_settings(baseline, env, expected):
+    """agent.clip_targets: a predicate task pays 1 once; MiniGrid's own reward
+    (env.task=reward) also -1. agent.operator=consistent reaches the critic."""
     from lash_cli.envs import make_env
     from lash_cli.skills.dag import SkillDAG
     from lash_cli.tasks import build_agent
 
     for clip in (False, True):
-        overrides = [f"baseline={baseline}", *env, f"agent.clip_targets={str(clip).lower()}"]
+        operator = "consistent" if clip else "bellman"
+        overrides = [f"baseline={baseline}", *env, f"agent.operator={operator}"]
+        overrides.append(f"agent.clip_targets={str(clip).lower()}")
         run = parse("baseline", composed("baseline", overrides))
         world = make_env(run.env, reward_free=False, seed=0, max_states=100)
         dag = SkillDAG(world.spec_dict(), world.action_names, world.state_fields, world.obs_spec)
@@ -182,6 +185,7 @@ def test_clip_targets_bounds_the_task_critic_by_the_tasks_return(baseline, env, 
         )
         critic = agent.learner.heads["main"].critic
         assert critic.value_range == (expected if clip else None)
+        assert critic.consistent == clip
 
 
 def test_clip_targets_refuses_rnd_whose_bonus_has_no_bound():

@@ -98,6 +98,26 @@ def test_clipped_targets_stop_a_self_loop_from_holding_an_overestimate():
     assert q0[(0.0, 1.0)].argmax() == 1
 
 
+def test_the_consistent_operator_values_staying_put_as_repeating_it_forever():
+    """s0 --a0 (r=0)--> s0 loops, s0 --a1 (r=1)--> end. The Bellman target leaves the loop
+    only 1 - γ below the exit; the consistent one bootstraps it on itself: worth 0."""
+    cfg = DQNConfig.of("dqn", hidden=[32], lr=3e-3, gamma=GAMMA, batch_size=32, target_update=50)
+    eye = np.eye(3, dtype=np.float32)
+    buf = ReplayBuffer(64, spec=S3)
+    buf.add(eye[0], 0, np.array([0.0]), eye[0], False, 1)
+    buf.add(eye[0], 1, np.array([1.0]), eye[1], True, 1)
+    q0 = {}
+    for consistent in (False, True):
+        critic = Critic(S3, 2, 1, cfg, seed=0, consistent=consistent)
+        rng = np.random.default_rng(0)
+        for _ in range(2000):
+            batch = buf.sample(32, rng)
+            critic.update(batch, batch.reward)
+        q0[consistent] = critic.q_values(eye[:1])[0, 0]
+    np.testing.assert_allclose(q0[False], [GAMMA, 1.0], atol=0.05)
+    np.testing.assert_allclose(q0[True], [0.0, 1.0], atol=0.05)
+
+
 class Constant:
     """A relabel hook that pays every decision ``value`` and counts what it saw."""
 

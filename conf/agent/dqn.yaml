@@ -16,3 +16,4 @@ per_beta: 0.4          # importance-weight exponent, annealed to 1 over the lear
 log_every: 100         # gradient steps between loss scalars in TensorBoard
 torso: auto            # auto: MLP for env.obs=compact, the cnn torso for grid, egocentric, pixels | mlp | cnn | embed: a learned vector per cell code into the cnn stack, grid and egocentric only (every network: Q, Laplacian encoder, RND, DCEO)
 clip_targets: false    # clip the task critic's bootstrapped target to the range the task's return can take (a predicate task [0, 1], env.task=reward [-1, 1]; not with baseline=rnd); stops a decision that loops on its state from inflating Q (docs/RESULTS.md, "Task targets clipped")
+operator: bellman       # the task critic's target: bellman | consistent (a decision that leaves the observation as it was bootstraps on itself, Bellemare et al. 2016; needs observations that tell states apart, not egocentric) (docs/RESULTS.md, "Task targets clipped")

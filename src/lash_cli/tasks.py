@@ -56,6 +56,7 @@ def build_agent(
 ) -> TaskAgent:
     spec = env.obs_spec
     value_range = cfg.env.return_range if cfg.agent.clip_targets else None
+    consistent = cfg.agent.operator == "consistent"
     if cfg.method in ("random", "lash_random_walk"):
         return RandomAgent(n_actions, rng)
     if cfg.method == "frontier":
@@ -73,14 +74,21 @@ def build_agent(
             rng,
             log,
             value_range,
+            consistent,
         )
-    if cfg.rnd is not None:
-        relabel = RND(spec, cfg.rnd, cfg.seed + 7, cfg.agent.torso)
-        return DQNAgent(
-            spec, n_actions, cfg.agent, cfg.train, cfg.budget, cfg.seed, rng, relabel, log
-        )
+    relabel = RND(spec, cfg.rnd, cfg.seed + 7, cfg.agent.torso) if cfg.rnd is not None else None
     return DQNAgent(
-        spec, n_actions, cfg.agent, cfg.train, cfg.budget, cfg.seed, rng, None, log, value_range
+        spec,
+        n_actions,
+        cfg.agent,
+        cfg.train,
+        cfg.budget,
+        cfg.seed,
+        rng,
+        relabel,
+        log,
+        value_range,
+        consistent,
     )
 
 

@@ -89,6 +89,7 @@ class DCEOAgent:
         rng: np.random.Generator,
         log: LogFn | None = None,
         value_range: tuple[float, float] | None = None,
+        consistent: bool = False,
     ) -> None:
         self.cfg, self.n_actions, self.rng = cfg, n_actions, rng
         k = cfg.batching  # k× the batch, k× less often: the same samples per env step
@@ -98,7 +99,9 @@ class DCEOAgent:
             target_update=max(1, agent.target_update // k),  # the same copies per env step
         )
         laplacian = cfg.laplacian.replace(batch_size=cfg.laplacian.batch_size * k)
-        main = Critic(spec, n_actions, 1, agent, seed, value_range=value_range)
+        main = Critic(
+            spec, n_actions, 1, agent, seed, value_range=value_range, consistent=consistent
+        )
         replay = make_replay(agent, spec)
         self.n_options = cfg.laplacian.d - 1
         self.options = Critic(

@@ -103,10 +103,13 @@ class Critic:
     SMDP update: ``y = r + (1 - done) γ^k Q'(s', argmax_a Q(s', a))``, Huber loss, gradient
     clipping, a hard target copy every ``target_update`` updates.
 
-    ``value_range=(lo, hi)`` clips ``y`` to the values the return can take. Without it, a
-    decision that leaves the state as it was (toggle or pickup where nothing is) bootstraps on
-    its own state's estimate: any overestimate there feeds back at ``γ^k`` per loop and drifts
-    above anything the task can pay, until the greedy policy loops on it.
+    A decision that leaves the observation as it was (toggle or pickup where nothing is) is
+    worth only ``1 - γ^k`` less than the best one under this target, a gap that approximation
+    error fills: the greedy policy can then repeat it forever. ``consistent=True`` bootstraps
+    such a decision on itself, ``Q'(s, a)`` (Bellemare et al. 2016's consistent Bellman
+    operator: the optimal policy is unchanged and a decision that stays put is worth what
+    repeating it forever pays). ``value_range=(lo, hi)`` clips ``y`` to the values the return
+    can take, so an overestimate cannot feed on itself through such a loop.
 
     ``horizon=L > 0`` makes it a finite-horizon, undiscounted critic, the exact target of a skill
     that makes ``L`` decisions: heads come in groups of ``L``, head ``g·L + t − 1`` is
@@ -123,10 +126,12 @@ class Critic:
         seed: int,
         horizon: int = 0,
         value_range: tuple[float, float] | None = None,
+        consistent: bool = False,
     ) -> None:
         if horizon and n_heads % horizon:
             raise ValueError(f"{n_heads} heads are not groups of horizon={horizon}")
         self.cfg, self.horizon, self.value_range = cfg, horizon, value_range
+        self.consistent = consistent
         torch.manual_seed(seed)
         self.q = QNetwork(spec, n_actions, n_heads, cfg.hidden, cfg.torso)
         self.target = QNetwork(spec, n_actions, n_heads, cfg.hidden, cfg.torso)
@@ -161,6 +166,10 @@ class Critic:
                 best = self.q(next_obs).argmax(-1, keepdim=True)
             else:
                 best = next_target.argmax(-1, keepdim=True)
+            if self.consistent:  # a decision that stayed put bootstraps on itself
+                stayed = (batch.obs == batch.next_obs).reshape(len(batch.obs), -1).all(-1)
+                taken = action.view(-1, 1, 1).expand_as(best)
+                best = torch.where(device.tensor(stayed).view(-1, 1, 1), taken, best)
             next_value = next_target.gather(-1, best).squeeze(-1)
             if self.horizon:
                 r = r.repeat_interleave(self.horizon, dim=1)

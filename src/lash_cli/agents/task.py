@@ -109,9 +109,12 @@ class DQNAgent:
         relabel: Relabel | None = None,
         log: LogFn | None = None,
         value_range: tuple[float, float] | None = None,
+        consistent: bool = False,
     ) -> None:
         self.n_actions = n_actions
-        critic = Critic(spec, n_actions, 1, cfg, seed, value_range=value_range)
+        critic = Critic(
+            spec, n_actions, 1, cfg, seed, value_range=value_range, consistent=consistent
+        )
         head = Head(critic, relabel or TaskReward())
         self.learner = OffPolicyLearner(
             {"main": head},

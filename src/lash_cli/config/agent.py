@@ -10,6 +10,7 @@ from lash_cli.config import Section, at_least, one_of, positive, unit, widths
 from lash_cli.core.errors import ConfigError
 
 REPLAYS = ("prioritized", "uniform")
+OPERATORS = ("bellman", "consistent")
 TORSOS = ("auto", "mlp", "cnn", "embed")  # core.networks.TORSOS and auto; config stays torch-free
 
 
@@ -33,6 +34,7 @@ class DQNConfig(Section):
     log_every: Annotated[int, at_least(1)]
     torso: Annotated[str, one_of(*TORSOS)]
     clip_targets: bool
+    operator: Annotated[str, one_of(*OPERATORS)]
 
     def check(self, prefix: str) -> None:
         if self.buffer_size < self.batch_size:
