@@ -68,6 +68,15 @@ FRONT = {
 }
 
 
+# the task critic's target of each doorkey16_grid solve records file (the default's: the rest)
+GRID_TARGETS = {
+    "doorkey16_grid_gamma095.csv": "agent.gamma=0.95",
+    "doorkey16_grid_clip.csv": "agent.clip_targets=true",
+    "doorkey16_grid_consistent.csv": "agent.operator=consistent",
+    "doorkey16_grid_consistent_clip.csv": "agent.operator=consistent, clip_targets=true",
+}
+
+
 def _lash_variant(name: str, row: dict[str, str], deep: str) -> str:
     """A LaSH row's discovery: the deep path's records file, or the defaults' tables."""
     if row["method"] != "lash":
@@ -84,6 +93,40 @@ TABLES: dict[str, Spec] = {
     "doorkey16_grid_deep": Spec(
         ("doorkey16_grid_lash.csv", "doorkey16_grid_deep.csv", "doorkey16_grid_total.csv"),
         variant=lambda name, row: _lash_variant(name, row, "doorkey16_grid_deep.csv"),
+    ),
+    # the task critic's target on the same DAGs: the default Bellman target against the
+    # consistent operator, clipped targets and a shorter discount (agent.*), beside DQN
+    "doorkey16_grid_task_target": Spec(
+        (
+            "doorkey16_grid_deep.csv",
+            "doorkey16_grid_gamma095.csv",
+            "doorkey16_grid_clip.csv",
+            "doorkey16_grid_consistent.csv",
+            "doorkey16_grid_consistent_clip.csv",
+        ),
+        variant=lambda name, row: (
+            "" if row["method"] != "lash" else GRID_TARGETS.get(name, "Bellman target (default)")
+        ),
+    ),
+    # the same on the defaults' DAGs (tables) for doorkey16_goal over layouts, pooled
+    "doorkey16_goal_task_target": Spec(
+        (
+            "doorkey16_goal_task_target_bellman.csv",
+            "doorkey16_goal_task_target_consistent.csv",
+            "doorkey16_goal_task_target_clip.csv",
+        ),
+        pooled=True,
+        variant=lambda name, row: {
+            "doorkey16_goal_task_target_consistent.csv": "agent.operator=consistent",
+            "doorkey16_goal_task_target_clip.csv": "agent.clip_targets=true",
+        }.get(name, "Bellman target (default)"),
+    ),
+    # the control: DQN with the consistent operator where DQN finds the reward and loses it
+    "keycorridor_dqn_task_target": Spec(
+        ("keycorridor_dqn_task_target_bellman.csv", "keycorridor_dqn_task_target_consistent.csv"),
+        variant=lambda name, row: (
+            "agent.operator=consistent" if "consistent" in name else "Bellman target (default)"
+        ),
     ),
     "lavacrossing_s9n1": Spec(
         ("presets_lavacrossing_s9n1.csv", "presets_lavacrossing_s9n1_dqn_total.csv")

@@ -265,3 +265,29 @@ def test_evaluate_draws_every_figure_for_a_tiny_discover_and_solve(run_lash, tmp
     assert expected <= figures, expected - figures
     rows = json.loads((tmp_path / "ev" / "results.json").read_text())["rows"]
     assert {r["method"] for r in rows} == {"LaSH 2-level", "DQN"}
+
+
+def test_greedy_trace_follows_a_finished_runs_policy_and_refuses_one_without_q(tmp_path):
+    """benchmarks/greedy_trace.py: the greedy decisions from a run's last checkpoint with their
+    Q values, then the success at ε = 0 and at the run's evaluation ε."""
+    import re
+    import subprocess
+    import sys
+
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "greedy_trace.py"
+    for name in ("dqn", "random"):
+        out = lash(
+            "baseline", f"baseline={name}", *TINY_TASK, f"hydra.run.dir={name}", cwd=tmp_path
+        )
+        assert out.returncode == 0, out.stderr[-3000:]
+    run = [sys.executable, str(script), "--decisions", "3", "--episodes", "2"]
+    traced = subprocess.run([*run, str(tmp_path / "dqn")], capture_output=True, text=True)
+    assert traced.returncode == 0, traced.stderr[-3000:]
+    lines = traced.stdout.splitlines()
+    decisions = [x for x in lines if re.match(r"\d+: ", x)]
+    assert 1 <= len(decisions) <= 3 and decisions[0].startswith("0: ")
+    assert all(len(re.findall(r"\w+=-?\d+\.\d{3}", x)) == 4 and "stayed" in x for x in decisions)
+    assert [x.split(":")[0] for x in lines[-2:]] == ["ε=0.0", "ε=0.05"]
+    assert all(x.endswith("/2 episodes solved") for x in lines[-2:])
+    refused = subprocess.run([*run, str(tmp_path / "random")], capture_output=True, text=True)
+    assert refused.returncode == 1 and "has no Q values" in refused.stderr
