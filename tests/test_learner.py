@@ -72,15 +72,23 @@ def test_a_time_aware_critic_learns_the_exact_finite_horizon_values():
         Critic(ObsSpec.vector(4), 2, 4, cfg, seed=0, horizon=3)
 
 
+EYE3 = np.eye(3, dtype=np.float32)
+
+
+def loop_mdp() -> tuple[DQNConfig, ReplayBuffer]:
+    """s0 --a0 (r=0)--> s0 loops, s0 --a1 (r=1)--> end: Q(s0) = (γ, 1)."""
+    cfg = DQNConfig.of("dqn", hidden=[32], lr=3e-3, gamma=GAMMA, batch_size=32, target_update=50)
+    buf = ReplayBuffer(64, spec=S3)
+    buf.add(EYE3[0], 0, np.array([0.0]), EYE3[0], False, 1)
+    buf.add(EYE3[0], 1, np.array([1.0]), EYE3[1], True, 1)
+    return cfg, buf
+
+
 def test_clipped_targets_stop_a_self_loop_from_holding_an_overestimate():
     """s0 --a0 (r=0)--> s0 loops, s0 --a1 (r=1)--> end: Q(s0) <= 1. From an overestimate of
     +3 everywhere, the loop's target is γ times its own value, so without the clip it decays
     only by γ per target copy; clipped to the return's range it is within it after one."""
-    cfg = DQNConfig.of("dqn", hidden=[32], lr=3e-3, gamma=GAMMA, batch_size=32, target_update=50)
-    eye = np.eye(3, dtype=np.float32)
-    buf = ReplayBuffer(64, spec=S3)
-    buf.add(eye[0], 0, np.array([0.0]), eye[0], False, 1)
-    buf.add(eye[0], 1, np.array([1.0]), eye[1], True, 1)
+    cfg, buf = loop_mdp()
     q0 = {}
     for value_range in (None, (0.0, 1.0)):
         critic = Critic(S3, 2, 1, cfg, seed=0, value_range=value_range)
@@ -92,7 +100,7 @@ def test_clipped_targets_stop_a_self_loop_from_holding_an_overestimate():
         for _ in range(200):
             batch = buf.sample(32, rng)
             critic.update(batch, batch.reward)
-        q0[value_range] = critic.q_values(eye[:1])[0, 0]
+        q0[value_range] = critic.q_values(EYE3[:1])[0, 0]
     assert q0[None][0] > 1.5 and q0[None].argmax() == 0  # the greedy policy loops
     assert q0[(0.0, 1.0)][0] < 1.05 and abs(q0[(0.0, 1.0)][1] - 1.0) < 0.05
     assert q0[(0.0, 1.0)].argmax() == 1
@@ -101,11 +109,7 @@ def test_clipped_targets_stop_a_self_loop_from_holding_an_overestimate():
 def test_the_consistent_operator_values_staying_put_as_repeating_it_forever():
     """s0 --a0 (r=0)--> s0 loops, s0 --a1 (r=1)--> end. The Bellman target leaves the loop
     only 1 - γ below the exit; the consistent one bootstraps it on itself: worth 0."""
-    cfg = DQNConfig.of("dqn", hidden=[32], lr=3e-3, gamma=GAMMA, batch_size=32, target_update=50)
-    eye = np.eye(3, dtype=np.float32)
-    buf = ReplayBuffer(64, spec=S3)
-    buf.add(eye[0], 0, np.array([0.0]), eye[0], False, 1)
-    buf.add(eye[0], 1, np.array([1.0]), eye[1], True, 1)
+    cfg, buf = loop_mdp()
     q0 = {}
     for consistent in (False, True):
         critic = Critic(S3, 2, 1, cfg, seed=0, consistent=consistent)
@@ -113,7 +117,7 @@ def test_the_consistent_operator_values_staying_put_as_repeating_it_forever():
         for _ in range(2000):
             batch = buf.sample(32, rng)
             critic.update(batch, batch.reward)
-        q0[consistent] = critic.q_values(eye[:1])[0, 0]
+        q0[consistent] = critic.q_values(EYE3[:1])[0, 0]
     np.testing.assert_allclose(q0[False], [GAMMA, 1.0], atol=0.05)
     np.testing.assert_allclose(q0[True], [0.0, 1.0], atol=0.05)
 
