@@ -192,3 +192,9 @@ def test_clip_targets_refuses_rnd_whose_bonus_has_no_bound():
     cfg = composed("baseline", ["baseline=rnd", "agent.clip_targets=true"])
     with pytest.raises(ConfigError, match=r"agent.clip_targets=true .* baseline=rnd"):
         parse("baseline", cfg)
+
+
+@pytest.mark.parametrize("setting", ["agent.operator=consistent", "agent.clip_targets=true"])
+def test_discover_refuses_the_task_critics_target_settings(setting):
+    with pytest.raises(ConfigError, match="task critic of lash solve and lash baseline"):
+        parse("discover", composed("discover", [setting]))

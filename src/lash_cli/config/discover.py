@@ -94,6 +94,11 @@ class DiscoverConfig(Section):
 
     def check(self, prefix: str) -> None:
         check_torso(self.env, self.agent.torso)
+        if self.agent.operator != "bellman" or self.agent.clip_targets:
+            raise ConfigError(
+                "agent.operator and agent.clip_targets set the task critic of lash solve and "
+                "lash baseline; discover's skill critics do not use them: leave them unset"
+            )
         if self.skills.purpose == "position" and self.env.obs != "compact":
             raise ConfigError(
                 f"skills.purpose=position needs env.obs=compact (it reads the agent's x, y "
