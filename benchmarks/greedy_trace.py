@@ -28,7 +28,7 @@ from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.locate import locate_dag
 from lash_cli.skills.storage import load_dag
-from lash_cli.tasks import action_set, build_agent, solved
+from lash_cli.tasks import action_set, build_agent, evaluate_policy
 
 
 def main() -> None:
@@ -46,8 +46,10 @@ def main() -> None:
         raise SystemExit(f"{args.run} has no {CHECKPOINT}: run it to the end first")
     state = read_checkpoint(args.run / CHECKPOINT)
     cfg = locate_dag(TaskRunConfig.from_mapping(plain))
-    seed, max_states = cfg.seed + 10_000, cfg.quality.max_states  # evaluate_policy's env
-    env = make_env(cfg.env, reward_free=False, seed=seed, max_states=max_states)
+    # evaluate_policy's env, so the trace starts where its episodes do
+    env = make_env(
+        cfg.env, reward_free=False, seed=cfg.seed + 10_000, max_states=cfg.quality.max_states
+    )
     if cfg.dag is not None:
         dag = load_dag(cfg.dag)
     else:
@@ -71,11 +73,9 @@ def main() -> None:
         if out.terminated:
             break
     for epsilon in sorted({0.0, cfg.train.eval_epsilon}):
-        env = make_env(cfg.env, reward_free=False, seed=seed, max_states=max_states)
-        walker = Walker(env, dag, max_node_steps=cfg.train.max_node_steps)
-        successes = 0
-        while walker.episodes < args.episodes:
-            successes += int(solved(walker.run(actions[agent.greedy(walker.obs, epsilon)])))
+        train = cfg.train.replace(eval_episodes=args.episodes, eval_epsilon=epsilon)
+        evaluation, _ = evaluate_policy(cfg.replace(train=train), dag, actions, agent)
+        successes = round(evaluation["success_rate"] * args.episodes)
         print(f"ε={epsilon}: {successes}/{args.episodes} episodes solved")
 
 
