@@ -37,6 +37,7 @@ FIELDS = (
     "wall_seconds",  # what the run cost (docs/cluster.md), on whatever else shared the cores
     "episodes",  # training episodes, and how many of them succeeded
     "successful_episodes",
+    "cpu",  # the processor its numbers came from: a rerun repeats them on the same kind only
 )
 
 
@@ -56,6 +57,7 @@ def record(path: Path, root: Path) -> dict | None:
         "wall_seconds": round(m["wall_seconds"], 1) if "wall_seconds" in m else None,
         "episodes": m.get("episodes"),
         "successful_episodes": m.get("successful_episodes"),
+        "cpu": m.get("cpu"),
     }
 
 

@@ -66,6 +66,7 @@ def test_metrics_say_where_the_networks_ran_and_auto_changes_nothing_on_the_cpu(
         runs[name] = json.loads((tmp_path / name / "metrics.json").read_text())
     assert runs["cpu"]["device"] == "cpu"
     assert runs["auto"]["device"] == ("cuda" if CUDA else "cpu")
+    assert runs["cpu"]["cpu"].endswith(torch.backends.cpu.get_cpu_capability())
     if not CUDA:
         same = {k: v for k, v in runs["cpu"].items() if k not in TIMES}
         assert same == {k: v for k, v in runs["auto"].items() if k not in TIMES}
@@ -133,3 +134,24 @@ def test_a_run_may_resume_on_another_device_but_not_under_another_config():
     config = {"seed": 0, "device": "cpu", "resume": False}
     assert resumable(config) == resumable({**config, "device": "cuda:1", "resume": True})
     assert resumable(config) != resumable({**config, "seed": 1})
+
+
+def test_cpu_kernels_finds_the_ops_that_round_differently_under_other_kernels(tmp_path):
+    """benchmarks/cpu_kernels.py: every op and a run equal themselves under this CPU's own
+    kernels; torch's generic kernels, forced where vector ones exist, change some op's bits."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "cpu_kernels.py"
+    run = " ".join(["baseline", "baseline=dqn", *TINY_TASK])
+    done = subprocess.run(
+        [sys.executable, str(script), "--run", run], capture_output=True, text=True, cwd=tmp_path
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    rows = {line[:24].strip(): line[24:].split() for line in done.stdout.splitlines() if line}
+    ops = ["linear (matmul)", "conv2d", "sum", "softmax", "exp, log", "20 Adam steps of an MLP"]
+    assert all(rows[op][0] == "same" for op in ops)
+    assert rows["metrics.json"][0] == "same" and rows["final_success_rate"][0] != "None"
+    if torch.backends.cpu.get_cpu_capability() != "DEFAULT":
+        assert any(rows[op][2] == "DIFFERS" for op in ops)

@@ -178,11 +178,12 @@ class RunLoop:
     with what was written before left valid.
 
     ``stage`` names what runs now; a fault's message and metrics.json's ``error`` carry it.
-    metrics.json's ``device`` says where the networks ran (after a resume: where it finished)."""
+    metrics.json's ``device`` says where the networks ran and ``cpu`` on which processor (after
+    a resume: where it finished)."""
 
     def __init__(self, run: Run, config: Mapping[str, Any], metrics: dict[str, Any]) -> None:
         self.run, self.config, self.metrics = run, config, metrics
-        metrics["device"] = str(device.current())
+        metrics.update(device=str(device.current()), cpu=device.cpu())
         self.stage = "start"
 
     def resume(self, parts: Mapping[str, Stateful]) -> State | None:
@@ -193,7 +194,8 @@ class RunLoop:
             return None
         for name, part in parts.items():
             part.load_state_dict(state[name])
-        self.metrics = {**state["metrics"], "status": "running", "device": str(device.current())}
+        self.metrics = {**state["metrics"], "status": "running"}
+        self.metrics.update(device=str(device.current()), cpu=device.cpu())
         return state
 
     def checkpoint(self, parts: Mapping[str, Stateful], **extra: Any) -> None:

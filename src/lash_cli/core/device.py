@@ -10,6 +10,8 @@ batches but not promised bit-identical from run to run (docs/observations.md).""
 from __future__ import annotations
 
 import os
+import platform
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -58,6 +60,20 @@ def use(name: str) -> torch.device:
 
 def current() -> torch.device:
     return _current
+
+
+def cpu() -> str:
+    """The processor and the vector instructions torch's CPU kernels chose on it. A seed's
+    numbers repeat on the same kind of CPU; on another the kernels may round differently and the
+    runs drift apart (docs/observations.md, "Devices"), so metrics.json names the CPU."""
+    model = platform.processor() or platform.machine()
+    info = Path("/proc/cpuinfo")
+    if info.exists():
+        for line in info.read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    return f"{model}, {torch.backends.cpu.get_cpu_capability()}"
 
 
 def tensor(data: Any, dtype: torch.dtype | None = None) -> torch.Tensor:
