@@ -10,6 +10,7 @@ a run's numbers.
 
     python benchmarks/cpu_kernels.py
     python benchmarks/cpu_kernels.py --run "baseline experiment=keycorridor_s3r3 baseline=dqn"
+    python benchmarks/cpu_kernels.py --only ATEN_CPU_CAPABILITY=default  # one setting beside
 """
 
 from __future__ import annotations
@@ -26,8 +27,9 @@ from pathlib import Path
 
 from safetensors.numpy import load_file
 
+OWN = "this CPU's choice"
 SETTINGS: dict[str, dict[str, str]] = {
-    "this CPU's choice": {},
+    OWN: {},
     "ATEN_CPU_CAPABILITY=avx2": {"ATEN_CPU_CAPABILITY": "avx2"},
     "ATEN_CPU_CAPABILITY=default": {"ATEN_CPU_CAPABILITY": "default"},
     "MKL_CBWR=COMPATIBLE": {"MKL_CBWR": "COMPATIBLE"},
@@ -88,7 +90,7 @@ def run_under(extra: dict[str, str], command: str, folder: Path) -> dict[str, st
 
 
 def compare(results: dict[str, dict[str, str]]) -> None:
-    base = results["this CPU's choice"]
+    base = results[OWN]
     width = max(len(k) for k in base)
     print(f"{'':{width}}  " + "  ".join(results))
     for key, value in base.items():
@@ -102,13 +104,15 @@ def compare(results: dict[str, dict[str, str]]) -> None:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--run", help="a lash command (without 'lash') to run under every setting")
+    p.add_argument("--only", nargs="+", choices=list(SETTINGS)[1:], help="these settings only")
     args = p.parse_args()
-    compare({name: ops_under(extra) for name, extra in SETTINGS.items()})
+    settings = {k: v for k, v in SETTINGS.items() if k == OWN or k in (args.only or SETTINGS)}
+    compare({name: ops_under(extra) for name, extra in settings.items()})
     if args.run:
         with tempfile.TemporaryDirectory() as tmp:
             runs = {
                 name: run_under(extra, args.run, Path(tmp) / str(i))
-                for i, (name, extra) in enumerate(SETTINGS.items())
+                for i, (name, extra) in enumerate(settings.items())
             }
         print()
         compare(runs)

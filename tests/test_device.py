@@ -145,13 +145,12 @@ def test_cpu_kernels_finds_the_ops_that_round_differently_under_other_kernels(tm
 
     script = Path(__file__).resolve().parents[1] / "benchmarks" / "cpu_kernels.py"
     run = " ".join(["baseline", "baseline=dqn", *TINY_TASK])
-    done = subprocess.run(
-        [sys.executable, str(script), "--run", run], capture_output=True, text=True, cwd=tmp_path
-    )
+    args = [sys.executable, str(script), "--run", run, "--only", "ATEN_CPU_CAPABILITY=default"]
+    done = subprocess.run(args, capture_output=True, text=True, cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-3000:]
     rows = {line[:24].strip(): line[24:].split() for line in done.stdout.splitlines() if line}
     ops = ["linear (matmul)", "conv2d", "sum", "softmax", "exp, log", "20 Adam steps of an MLP"]
     assert all(rows[op][0] == "same" for op in ops)
     assert rows["metrics.json"][0] == "same" and rows["final_success_rate"][0] != "None"
     if torch.backends.cpu.get_cpu_capability() != "DEFAULT":
-        assert any(rows[op][2] == "DIFFERS" for op in ops)
+        assert any(rows[op][1] == "DIFFERS" for op in ops)
