@@ -9,6 +9,7 @@ import pytest
 
 from conftest import TINY, TINY_TASK
 from lash_cli.commands import user_errors
+from lash_cli.core.errors import ConfigError
 from lash_cli.runs import atomic_write_text
 
 
@@ -174,6 +175,19 @@ def test_resume_with_another_config_is_refused(run_lash, tmp_path):
     out = run_lash("discover", *args, "seed=5", "resume=true", "hydra.run.dir=r")
     assert out.returncode == 2
     assert "resume=true: seed was 0 in" in out.stderr and "it is 5 now" in out.stderr
+    out = run_lash("discover", *args, "env.size=7", "resume=true", "hydra.run.dir=r")
+    assert "resume=true: env.size was 6 in" in out.stderr and "it is 7 now" in out.stderr
+
+
+def test_resume_names_a_key_newer_than_the_checkpoint(tmp_path):
+    """A checkpoint written before a config key existed: the refusal names that key."""
+    from lash_cli.runs import CHECKPOINT, CHECKPOINT_VERSION, open_checkpoint, write_checkpoint
+
+    old = {"seed": 0, "agent": {"lr": 0.001}}
+    write_checkpoint(tmp_path / CHECKPOINT, {"version": CHECKPOINT_VERSION, "config": old})
+    assert open_checkpoint(tmp_path, old) is not None
+    with pytest.raises(ConfigError, match=r"agent\.operator is not in the checkpoint of"):
+        open_checkpoint(tmp_path, {**old, "agent": {"lr": 0.001, "operator": "bellman"}})
 
 
 @pytest.mark.parametrize(

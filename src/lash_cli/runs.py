@@ -94,7 +94,8 @@ def resumable(config: Mapping[str, Any]) -> dict[str, Any]:
 
 def open_checkpoint(root: Path, config: Mapping[str, Any]) -> State | None:
     """The run folder's checkpoint for ``resume=true``, or None when it has none; refuses a
-    damaged file or one written under another config, naming the first key that differs."""
+    damaged file or one written under another config, naming the first (dotted) key that
+    differs."""
     path = root / CHECKPOINT
     if not path.is_file():
         return None
@@ -107,11 +108,16 @@ def open_checkpoint(root: Path, config: Mapping[str, Any]) -> State | None:
             f"resume=true: {path} was written by another lash (checkpoint version "
             f"{state.get('version')!r}, this one reads {CHECKPOINT_VERSION}); start a new run"
         )
-    saved, now = state["config"], resumable(config)
+    saved, now = flatten_config(state["config"]), flatten_config(resumable(config))
     for key in sorted(set(saved) | set(now)):
-        if saved.get(key) != now.get(key):
+        if key not in saved:
             raise ConfigError(
-                f"resume=true: {key} was {saved.get(key)!r} in {root}, it is "
+                f"resume=true: {key} is not in the checkpoint of {root}, written by a lash "
+                "from before that key; start a new run"
+            )
+        if saved[key] != now.get(key):
+            raise ConfigError(
+                f"resume=true: {key} was {saved[key]!r} in {root}, it is "
                 f"{now.get(key)!r} now; resume with the same config"
             )
     return state
