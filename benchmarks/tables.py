@@ -85,6 +85,16 @@ def _lash_variant(name: str, row: dict[str, str], deep: str) -> str:
     return deep_path if name == deep else "defaults (tables)"
 
 
+def _keycorridor_variant(name: str, row: dict[str, str]) -> str:
+    """KeyCorridor's DQN rows: the first records (their CPU not recorded), or the rerun with
+    the processor it names; LaSH's rows by discovery."""
+    if name == "presets_keycorridor_s3r3_dqn_rerun.csv":
+        return f"rerun on {row['cpu']}"
+    if row["method"] == "dqn":
+        return "first records (CPU not recorded)"
+    return _lash_variant(name, row, "presets_keycorridor_s3r3_deep.csv")
+
+
 TABLES: dict[str, Spec] = {
     "doorkey16_frontier": Spec(("doorkey16_frontier.csv",)),
     "doorkey16_grid_lash": Spec(("doorkey16_grid_lash.csv",)),
@@ -138,8 +148,9 @@ TABLES: dict[str, Spec] = {
             "presets_keycorridor_s3r3_rnd_dceo.csv",
             "presets_keycorridor_s3r3_dqn_total.csv",
             "presets_keycorridor_s3r3_total.csv",
+            "presets_keycorridor_s3r3_dqn_rerun.csv",
         ),
-        variant=lambda name, row: _lash_variant(name, row, "presets_keycorridor_s3r3_deep.csv"),
+        variant=_keycorridor_variant,
     ),
     "unlockpickup": Spec(
         (
@@ -155,6 +166,7 @@ TABLES: dict[str, Spec] = {
             "presets_obstructedmaze_1dl.csv",
             "presets_obstructedmaze_1dl_rnd_dceo.csv",
             "presets_obstructedmaze_1dl_dqn_total.csv",
+            "presets_obstructedmaze_1dl_total.csv",
         )
     ),
     "multiroom_n4s5": Spec(
