@@ -139,6 +139,7 @@ def test_a_run_may_resume_on_another_device_but_not_under_another_config():
 def test_cpu_kernels_finds_the_ops_that_round_differently_under_other_kernels(tmp_path):
     """benchmarks/cpu_kernels.py: every op and a run equal themselves under this CPU's own
     kernels; torch's generic kernels, forced where vector ones exist, change some op's bits."""
+    import re
     import subprocess
     import sys
     from pathlib import Path
@@ -148,7 +149,8 @@ def test_cpu_kernels_finds_the_ops_that_round_differently_under_other_kernels(tm
     args = [sys.executable, str(script), "--run", run, "--only", "ATEN_CPU_CAPABILITY=default"]
     done = subprocess.run(args, capture_output=True, text=True, cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-3000:]
-    rows = {line[:24].strip(): line[24:].split() for line in done.stdout.splitlines() if line}
+    cells = [re.split(r"\s{2,}", line.strip()) for line in done.stdout.splitlines()]
+    rows = {row[0]: row[1:] for row in cells if len(row) == 3}  # a name and two settings
     ops = ["linear (matmul)", "conv2d", "sum", "softmax", "exp, log", "20 Adam steps of an MLP"]
     assert all(rows[op][0] == "same" for op in ops)
     assert rows["metrics.json"][0] == "same" and rows["final_success_rate"][0] != "None"
