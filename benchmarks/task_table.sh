@@ -3,8 +3,11 @@
 # every benchmark task with 10 seeds and the preset's task budget (the same for all methods).
 # One job per run, JOBS at a time (default: the number of cores); a task run waits until its DAG's
 # discover run is complete (a DAG is saved level by level); a run whose metrics.json says
-# "complete" is skipped, so the script can be stopped and started again. Each finished run prints
-# how many are done and the remaining time at the mean run time so far.
+# "complete" is skipped and one stopped with a checkpoint (metrics.json "interrupted", or
+# "running" after a kill -9 or a reboot) continues from it with resume=true, so the script can be
+# stopped and started again (a checkpoint that the current lash refuses, for example one written
+# under another config, starts its run afresh). Each finished run prints how many are done and
+# the remaining time at the mean run time so far.
 # Usage: benchmarks/task_table.sh            then: python benchmarks/task_table.py
 # Subsets: ENVS="doorkey16_short" METHODS="lash lash_l1 lash_random_walk" SEEDS="0 1 2"
 # A baseline name with _total (dqn_total, ...) runs it at LaSH's total env steps: the budget plus
@@ -86,6 +89,10 @@ jobs() {
 }
 
 complete() { grep -qs '"status": "complete"' "$1/metrics.json"; }
+# stopped part-way, with a checkpoint to continue from
+resumable() {
+  [[ -f $1/checkpoint.safetensors ]] && grep -qs '"status": "\(interrupted\|running\)"' "$1/metrics.json"
+}
 
 run_one() {
   dir=$1; shift
@@ -100,9 +107,21 @@ run_one() {
       sleep 5
     done
   done
-  rm -rf "$dir"
   start=$(date +%s)
-  if lash "$@" $COMMON "hydra.run.dir=$dir" > "$dir.log" 2>&1; then
+  ok=""
+  if resumable "$dir"; then
+    echo "resume $dir"
+    lash "$@" $COMMON "hydra.run.dir=$dir" resume=true >> "$dir.log" 2>&1 && ok=1 || ok=0
+    if (( !ok )) && grep -qs "resume=true:" "$dir.log"; then
+      echo "restart $dir ($(grep -h "resume=true:" "$dir.log" | tail -1))"
+      ok=""
+    fi
+  fi
+  if [[ -z $ok ]]; then
+    rm -rf "$dir"
+    lash "$@" $COMMON "hydra.run.dir=$dir" > "$dir.log" 2>&1 && ok=1 || ok=0
+  fi
+  if (( ok )); then
     seconds=$(( $(date +%s) - start ))
     echo "$seconds" >> "$LEDGER"
     # remaining time: the mean run so far, times the runs left, over the parallel jobs
@@ -113,7 +132,7 @@ run_one() {
     echo "FAILED $dir (see $dir.log)"
   fi
 }
-export -f run_one complete
+export -f run_one complete resumable
 export COMMON JOBS
 
 mkdir -p "$ROOT"

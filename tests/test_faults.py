@@ -10,7 +10,7 @@ import pytest
 from conftest import TINY, TINY_TASK
 from lash_cli.commands import user_errors
 from lash_cli.core.errors import ConfigError
-from lash_cli.runs import atomic_write_text
+from lash_cli.runs import CHECKPOINT, atomic_write_text, read_checkpoint, write_checkpoint
 
 
 def test_non_finite_td_loss_stops_the_task_with_its_phase(run_lash, tmp_path):
@@ -157,6 +157,9 @@ def test_interrupted_and_resumed_discover_equals_an_uninterrupted_run(run_lash, 
     proc.communicate(timeout=180)
     cut = json.loads((tmp_path / "cut" / "metrics.json").read_text())
     assert cut["status"] == "interrupted" and 1 <= len(cut["levels"]) < 3
+    ckpt = tmp_path / "cut" / CHECKPOINT
+    state = read_checkpoint(ckpt)
+    write_checkpoint(ckpt, {**state, "elapsed": state["elapsed"] + 3600.0})  # an hour before it
     out = run_lash("discover", *args, "resume=true", "hydra.run.dir=cut")
     assert out.returncode == 0, out.stderr
     assert f"resumed {tmp_path / 'cut'} after level {len(cut['levels'])}" in " ".join(
@@ -165,6 +168,7 @@ def test_interrupted_and_resumed_discover_equals_an_uninterrupted_run(run_lash, 
     whole = json.loads((tmp_path / "whole" / "metrics.json").read_text())
     resumed = json.loads((tmp_path / "cut" / "metrics.json").read_text())
     assert resumed["status"] == "complete" and resumed["env_steps"] == whole["env_steps"]
+    assert resumed["wall_seconds"] > 3600.0 > whole["wall_seconds"]
     assert _without_times(resumed["levels"]) == _without_times(whole["levels"])
     assert _weights(tmp_path / "cut" / "dag") == _weights(tmp_path / "whole" / "dag")
 
@@ -181,7 +185,7 @@ def test_resume_with_another_config_is_refused(run_lash, tmp_path):
 
 def test_resume_names_a_key_newer_than_the_checkpoint(tmp_path):
     """A checkpoint written before a config key existed: the refusal names that key."""
-    from lash_cli.runs import CHECKPOINT, CHECKPOINT_VERSION, open_checkpoint, write_checkpoint
+    from lash_cli.runs import CHECKPOINT_VERSION, open_checkpoint
 
     old = {"seed": 0, "agent": {"lr": 0.001}}
     write_checkpoint(tmp_path / CHECKPOINT, {"version": CHECKPOINT_VERSION, "config": old})
@@ -214,6 +218,10 @@ def test_interrupted_and_resumed_task_equals_an_uninterrupted_run(
     proc.communicate(timeout=180)
     cut = json.loads((tmp_path / "cut" / "metrics.json").read_text())
     assert cut["status"] == "interrupted" and cut["env_steps"] < 6000
+    # the run's clock goes on from the checkpoint: an hour spent before it is counted
+    ckpt = tmp_path / "cut" / CHECKPOINT
+    state = read_checkpoint(ckpt)
+    write_checkpoint(ckpt, {**state, "elapsed": state["elapsed"] + 3600.0})
     out = run_lash(*args, "resume=true", "hydra.run.dir=cut")
     assert out.returncode == 0, out.stderr
     assert "resumed" in out.stdout
@@ -223,6 +231,9 @@ def test_interrupted_and_resumed_task_equals_an_uninterrupted_run(
         return {k: v for k, v in m.items() if k not in ("train_seconds", "wall_seconds", "sps")}
 
     assert result("cut") == result("whole")
+    resumed = json.loads((tmp_path / "cut" / "metrics.json").read_text())
+    assert resumed["wall_seconds"] >= resumed["train_seconds"] > 3600.0
+    assert resumed["sps"] < 6000 / 3600.0
 
 
 def test_a_damaged_checkpoint_is_refused_with_one_line(run_lash, tmp_path):

@@ -200,6 +200,9 @@ class RunLoop:
             return None
         for name, part in parts.items():
             part.load_state_dict(state[name])
+        # the run's clock goes on from the checkpoint: wall_seconds, train_seconds and sps
+        # count the work before it too (the work lost after it is counted again, when redone)
+        self.run.started -= float(state.get("elapsed", 0.0))
         self.metrics = {**state["metrics"], "status": "running"}
         self.metrics.update(device=str(device.current()), cpu=device.cpu())
         return state
@@ -211,6 +214,7 @@ class RunLoop:
             version=CHECKPOINT_VERSION,
             config=resumable(self.config),
             metrics=self.metrics,
+            elapsed=time.time() - self.run.started,
             **extra,
         )
         write_checkpoint(self.run.root / CHECKPOINT, state)
