@@ -277,6 +277,45 @@ GRID_LEARNERS = {
 """Discover runs by the deep path (explorer=latent, skills.learner=timed) from the grid."""
 
 
+PURPOSES = {
+    "laplacian (default)": "doorkey16_latent_timed_unit",
+    "random (untrained encoder)": "doorkey16_deep_purpose_random",
+    "position (x, y only)": "doorkey16_deep_purpose_position",
+}
+"""Discover runs by the deep path (explorer=latent, skills.learner=timed) on doorkey16_short
+with each ``skills.purpose``: the purposes set both the skills' rewards and the latent
+explorer's cells."""
+
+
+def purpose_discovery() -> str:
+    """What each purpose's discovery did, per level: the states and the exploration episodes
+    with the key / the door open of the level's explore phase, and the share of starts its best
+    skill picks up the key from / opens the door from (mean over seeds)."""
+    rows = []
+    for label, prefix in PURPOSES.items():
+        runs = sorted((RESULTS / "discover").glob(f"{prefix}_seed*.json"))
+        levels = [json.loads(r.read_text())["levels"] for r in runs]
+        for lv in range(len(levels[0]) if levels else 0):
+            seen = [run[lv]["exploration"] for run in levels]
+            best = [
+                statistics.fmean(max(s[k] for s in run[lv]["skills"]) for run in levels)
+                for k in ("picks_up_key", "opens_door")
+            ]
+            rows.append(
+                [
+                    label,
+                    str(lv + 1),
+                    str(len(runs)),
+                    _spread([e["states_covered"] for e in seen]),
+                    _spread([e["episodes_has_key"] for e in seen]),
+                    _spread([e["episodes_door_open"] for e in seen]),
+                    " / ".join(f"{b:.2f}" for b in best),
+                ]
+            )
+    header = ["skills.purpose", "level", "seeds", "states explored", "episodes with key"]
+    return _table([*header, "episodes door open", "best skill: picks up key / opens door"], rows)
+
+
 def skill_optimality(learners: dict[str, str] = SKILL_LEARNERS) -> str:
     """Discover's own skill stats (metrics.json), per learner and level: optimality over the
     level's 4 skills and the seeds, and the share of starts its best skill picks up the key
@@ -516,6 +555,10 @@ BENCH_TABLES: dict[str, Callable[[], str]] = {
     "skill_optimality_layouts": lambda: skill_optimality(LAYOUT_LEARNERS),
     "skill_optimality_egocentric": lambda: skill_optimality(EGOCENTRIC_LEARNERS),
     "skill_optimality_grid": lambda: skill_optimality(GRID_LEARNERS),
+    "skill_optimality_purposes": lambda: skill_optimality(
+        {f"timed, {k} purposes": v for k, v in PURPOSES.items()}
+    ),
+    "purpose_discovery": purpose_discovery,
     "skill_gap": skill_gap,
     "replay_coverage": replay_coverage,
     "replay_refit": replay_refit,

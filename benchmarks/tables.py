@@ -317,6 +317,16 @@ TABLES: dict[str, Spec] = {
         keep=lambda row: int(row["seed"]) < 2 and row["method"] == "lash" and row["levels"] == "3",
         pooled=True,
     ),
+    # the purpose ablation on the deep path (layout 0): the Laplacian, random and
+    # position-only purposes, run together here, beside the Laplacian's 10-seed first records
+    "doorkey16_deep_purpose": Spec(
+        ("doorkey16_deep_purpose.csv", "doorkey16_deep_unit.csv"),
+        variant=lambda name, row: (
+            f"on {row['cpu']}"
+            if name == "doorkey16_deep_purpose.csv"
+            else "first records (CPU not recorded)"
+        ),
+    ),
     "doorkey16_purpose_layouts": Spec(
         (
             "doorkey16_purpose_ablation_layouts.csv",
