@@ -157,6 +157,7 @@ TABLES: dict[str, Spec] = {
             "presets_unlockpickup.csv",
             "presets_unlockpickup_rnd_dceo.csv",
             "presets_unlockpickup_dqn_total.csv",
+            "presets_unlockpickup_total.csv",
             "presets_frontier.csv",
         ),
         keep=lambda row: row["id"] == "MiniGrid-UnlockPickup-v0",
