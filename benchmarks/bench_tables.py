@@ -277,6 +277,12 @@ GRID_LEARNERS = {
 """Discover runs by the deep path (explorer=latent, skills.learner=timed) from the grid."""
 
 
+def _discover_levels(prefix: str) -> list[list[dict]]:
+    """The per-level metrics of each seed's discover run in results/discover/<prefix>_seed*."""
+    runs = sorted((RESULTS / "discover").glob(f"{prefix}_seed*.json"))
+    return [json.loads(r.read_text())["levels"] for r in runs]
+
+
 PURPOSES = {
     "laplacian (default)": "doorkey16_latent_timed_unit",
     "random (untrained encoder)": "doorkey16_deep_purpose_random",
@@ -293,8 +299,7 @@ def purpose_discovery() -> str:
     skill picks up the key from / opens the door from (mean over seeds)."""
     rows = []
     for label, prefix in PURPOSES.items():
-        runs = sorted((RESULTS / "discover").glob(f"{prefix}_seed*.json"))
-        levels = [json.loads(r.read_text())["levels"] for r in runs]
+        levels = _discover_levels(prefix)
         for lv in range(len(levels[0]) if levels else 0):
             seen = [run[lv]["exploration"] for run in levels]
             best = [
@@ -305,7 +310,7 @@ def purpose_discovery() -> str:
                 [
                     label,
                     str(lv + 1),
-                    str(len(runs)),
+                    str(len(levels)),
                     _spread([e["states_covered"] for e in seen]),
                     _spread([e["episodes_has_key"] for e in seen]),
                     _spread([e["episodes_door_open"] for e in seen]),
@@ -322,8 +327,7 @@ def skill_optimality(learners: dict[str, str] = SKILL_LEARNERS) -> str:
     from / opens the door from (among starts without)."""
     rows = []
     for label, prefix in learners.items():
-        runs = sorted((RESULTS / "discover").glob(f"{prefix}_seed*.json"))
-        levels = [json.loads(r.read_text())["levels"] for r in runs]
+        levels = _discover_levels(prefix)
         for lv in range(len(levels[0]) if levels else 0):
             skills = [s for run in levels for s in run[lv]["skills"]]
             opt = [s["optimality"] for s in skills]
@@ -335,7 +339,7 @@ def skill_optimality(learners: dict[str, str] = SKILL_LEARNERS) -> str:
                 [
                     label,
                     str(lv + 1),
-                    str(len(runs)),
+                    str(len(levels)),
                     f"{statistics.fmean(opt):.2f} [{min(opt):.2f}, {max(opt):.2f}]",
                     f"{sum(o >= 0.8 for o in opt)}/{len(opt)}",
                     " / ".join(f"{statistics.fmean(b):.2f}" for b in best),
