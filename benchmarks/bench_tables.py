@@ -292,13 +292,19 @@ PURPOSES = {
 with each ``skills.purpose``: the purposes set both the skills' rewards and the latent
 explorer's cells."""
 
+PURPOSES_LAYOUTS = {
+    "laplacian (default)": "doorkey16_deep_laplacian_layout*",
+    "random (untrained encoder)": "doorkey16_deep_random_layout*",
+}
+"""The same deep path on doorkey16_short's layouts 1-4, seed 0 each."""
 
-def purpose_discovery() -> str:
+
+def purpose_discovery(purposes: dict[str, str] = PURPOSES) -> str:
     """What each purpose's discovery did, per level: the states and the exploration episodes
     with the key / the door open of the level's explore phase, and the share of starts its best
-    skill picks up the key from / opens the door from (mean over seeds)."""
+    skill picks up the key from / opens the door from (mean over runs)."""
     rows = []
-    for label, prefix in PURPOSES.items():
+    for label, prefix in purposes.items():
         levels = _discover_levels(prefix)
         for lv in range(len(levels[0]) if levels else 0):
             seen = [run[lv]["exploration"] for run in levels]
@@ -317,7 +323,7 @@ def purpose_discovery() -> str:
                     " / ".join(f"{b:.2f}" for b in best),
                 ]
             )
-    header = ["skills.purpose", "level", "seeds", "states explored", "episodes with key"]
+    header = ["skills.purpose", "level", "runs", "states explored", "episodes with key"]
     return _table([*header, "episodes door open", "best skill: picks up key / opens door"], rows)
 
 
@@ -345,7 +351,7 @@ def skill_optimality(learners: dict[str, str] = SKILL_LEARNERS) -> str:
                     " / ".join(f"{statistics.fmean(b):.2f}" for b in best),
                 ]
             )
-    header = ["skills.learner, replay", "level", "seeds", "optimality mean [min, max]"]
+    header = ["skills.learner, replay", "level", "runs", "optimality mean [min, max]"]
     return _table([*header, "skills ≥ 0.8", "best skill: picks up key / opens door"], rows)
 
 
@@ -563,6 +569,10 @@ BENCH_TABLES: dict[str, Callable[[], str]] = {
         {f"timed, {k} purposes": v for k, v in PURPOSES.items()}
     ),
     "purpose_discovery": purpose_discovery,
+    "purpose_discovery_layouts": lambda: purpose_discovery(PURPOSES_LAYOUTS),
+    "skill_optimality_purposes_layouts": lambda: skill_optimality(
+        {f"timed, {k} purposes": v for k, v in PURPOSES_LAYOUTS.items()}
+    ),
     "skill_gap": skill_gap,
     "replay_coverage": replay_coverage,
     "replay_refit": replay_refit,

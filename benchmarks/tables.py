@@ -322,11 +322,18 @@ TABLES: dict[str, Spec] = {
     # position-only purposes, run together here, beside the Laplacian's 10-seed first records
     "doorkey16_deep_purpose": Spec(
         ("doorkey16_deep_purpose.csv", "doorkey16_deep_unit.csv"),
+        keep=lambda row: row["layout_seed"] == "0",
         variant=lambda name, row: (
             f"on {row['cpu']}"
             if name == "doorkey16_deep_purpose.csv"
             else "first records (CPU not recorded)"
         ),
+    ),
+    # the same deep path on layouts 0-4, seed 0 each: the Laplacian against random purposes
+    "doorkey16_deep_purpose_layouts": Spec(
+        ("doorkey16_deep_purpose.csv",),
+        keep=lambda row: row["seed"] == "0" and row["purpose"] in ("laplacian", "random"),
+        pooled=True,
     ),
     "doorkey16_purpose_layouts": Spec(
         (
