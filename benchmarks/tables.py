@@ -332,7 +332,7 @@ TABLES: dict[str, Spec] = {
     # the same deep path on layouts 0-4, seed 0 each: the Laplacian against random purposes
     "doorkey16_deep_purpose_layouts": Spec(
         ("doorkey16_deep_purpose.csv",),
-        keep=lambda row: row["seed"] == "0" and row["purpose"] in ("laplacian", "random"),
+        keep=lambda row: int(row["seed"]) < 2 and row["purpose"] in ("laplacian", "random"),
         pooled=True,
     ),
     "doorkey16_purpose_layouts": Spec(
