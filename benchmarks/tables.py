@@ -148,7 +148,7 @@ TABLES: dict[str, Spec] = {
             "presets_keycorridor_s3r3_rnd_dceo.csv",
             "presets_keycorridor_s3r3_dqn_total.csv",
             "presets_keycorridor_s3r3_total.csv",
-            "presets_keycorridor_s3r3_total_seed3.csv",
+            "presets_keycorridor_s3r3_total_seeds34.csv",
             "presets_keycorridor_s3r3_dqn_rerun.csv",
         ),
         variant=_keycorridor_variant,
