@@ -296,7 +296,7 @@ PURPOSES_LAYOUTS = {
     "laplacian (default)": "doorkey16_deep_laplacian_layout*",
     "random (untrained encoder)": "doorkey16_deep_random_layout*",
 }
-"""The same deep path on doorkey16_short's layouts 1-4, seed 0 each."""
+"""The same deep path on doorkey16_short's layouts 1-4, seeds 0-1 each."""
 
 
 def purpose_discovery(purposes: dict[str, str] = PURPOSES) -> str:
