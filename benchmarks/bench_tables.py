@@ -278,7 +278,8 @@ GRID_LEARNERS = {
 
 
 def _discover_levels(prefix: str) -> list[list[dict]]:
-    """The per-level metrics of each seed's discover run in results/discover/<prefix>_seed*."""
+    """The per-level metrics of each discover run in results/discover/<prefix>_seed*.json (the
+    prefix may hold a glob, as a layout's ``layout*``)."""
     runs = sorted((RESULTS / "discover").glob(f"{prefix}_seed*.json"))
     return [json.loads(r.read_text())["levels"] for r in runs]
 
@@ -297,6 +298,11 @@ PURPOSES_LAYOUTS = {
     "random (untrained encoder)": "doorkey16_deep_random_layout*",
 }
 """The same deep path on doorkey16_short's layouts 1-4, seeds 0-1 each."""
+
+
+def _as_learners(purposes: dict[str, str]) -> dict[str, str]:
+    """A purposes table's runs as rows of skill_optimality (all by the time-aware learner)."""
+    return {f"timed, {k} purposes": v for k, v in purposes.items()}
 
 
 def purpose_discovery(purposes: dict[str, str] = PURPOSES) -> str:
@@ -565,14 +571,10 @@ BENCH_TABLES: dict[str, Callable[[], str]] = {
     "skill_optimality_layouts": lambda: skill_optimality(LAYOUT_LEARNERS),
     "skill_optimality_egocentric": lambda: skill_optimality(EGOCENTRIC_LEARNERS),
     "skill_optimality_grid": lambda: skill_optimality(GRID_LEARNERS),
-    "skill_optimality_purposes": lambda: skill_optimality(
-        {f"timed, {k} purposes": v for k, v in PURPOSES.items()}
-    ),
+    "skill_optimality_purposes": lambda: skill_optimality(_as_learners(PURPOSES)),
     "purpose_discovery": purpose_discovery,
     "purpose_discovery_layouts": lambda: purpose_discovery(PURPOSES_LAYOUTS),
-    "skill_optimality_purposes_layouts": lambda: skill_optimality(
-        {f"timed, {k} purposes": v for k, v in PURPOSES_LAYOUTS.items()}
-    ),
+    "skill_optimality_purposes_layouts": lambda: skill_optimality(_as_learners(PURPOSES_LAYOUTS)),
     "skill_gap": skill_gap,
     "replay_coverage": replay_coverage,
     "replay_refit": replay_refit,
