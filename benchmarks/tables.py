@@ -27,6 +27,7 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
+from lash_cli.report import paired
 from lash_cli.report import table as tab
 from lash_cli.report.collect import RunRecord
 
@@ -53,6 +54,7 @@ class Spec:
     pooled: bool = False
     group_by: tuple[str, ...] = ()
     variant: Callable[[str, dict[str, str]], str] | None = None  # (records file, row) → name
+    paired: str | None = None  # evaluate's paired=: each row against this one, run by run
 
     @property
     def columns(self) -> tuple[str, ...]:
@@ -335,6 +337,7 @@ TABLES: dict[str, Spec] = {
         ("doorkey16_deep_purpose.csv",),
         keep=lambda row: int(row["seed"]) < 2 and row["purpose"] in ("laplacian", "random"),
         pooled=True,
+        paired="first",
     ),
     "doorkey16_purpose_layouts": Spec(
         (
@@ -411,6 +414,9 @@ def render(spec: Spec) -> str:
         lines += ["| " + " | ".join(h) + " |", "|" + "---|" * len(h)]
         lines += ["| " + " | ".join(c) + " |" for c in tab.display_rows(part, spec.columns)]
         lines.append("")
+    if spec.paired:
+        compared = paired.compare(read(spec), spec.paired, spec.columns, spec.pooled)
+        lines.append(paired.to_markdown(compared, level="####"))
     return "\n".join(lines)
 
 

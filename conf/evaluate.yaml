@@ -8,6 +8,7 @@ group_by: []               # extra config keys to split rows by, e.g. [levels, e
 sort: env                  # env (LaSH first, then baselines) or a column, e.g. success_rate
 layouts: separate          # separate: a table per layout_seed | pooled: one row over every layout (figures stay per layout)
 only_env: null             # keep runs of this env name (fourrooms, doorkey) or env label
+paired: null               # first, or a row's name: every row against it, run by run over the (layout, seed) pairs both ran (paired.md)
 figures: true
 discover_figures: 1        # discover runs per env whose eigenvectors, skills and walks are drawn
 walk_steps: 20000          # primitive steps of each random walk in the visitation figure
@@ -31,3 +32,4 @@ hydra:
         lash evaluate runs=outputs/discover/fourrooms/<time>      # one discover run's figures
         lash evaluate runs=outputs/bench group_by=[levels]
         lash evaluate runs=outputs/bench layouts=pooled       # rows over layout_seed 0..4 together
+        lash evaluate runs=outputs/bench layouts=pooled paired=first   # each row against the first, seed by seed

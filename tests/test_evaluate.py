@@ -192,3 +192,91 @@ def test_the_front_splits_a_method_by_its_dags_discovery_steps():
     dqn = curves["DQN (2)"]
     # half of DQN's runs succeed at 900 steps, and the curve stops at its budget
     assert list(dqn.get_xdata()) == [1, 900, 1000] and list(dqn.get_ydata()) == [0, 0.5, 0.5]
+
+
+def paired_runs(root: Path) -> None:
+    """LaSH with the Laplacian's and with random purposes on layouts 0-1 x seeds 0-1, and DQN
+    on one of those pairs only."""
+    laplacian = {(0, 0): (10, 1.0), (0, 1): (20, 1.0), (1, 0): (None, 0.0), (1, 1): (40, 0.5)}
+    random = {(0, 0): (30, 0.5), (0, 1): (20, 1.0), (1, 0): (50, 1.0), (1, 1): (90, 0.0)}
+    for purpose, runs in (("laplacian", laplacian), ("random", random)):
+        for (layout, seed), (step, final) in runs.items():
+            write_run(
+                root,
+                f"{purpose}_l{layout}_s{seed}",
+                command="solve",
+                method="lash",
+                levels=3,
+                env={**ENV, "layout_seed": layout},
+                seed=seed,
+                discovery={"purpose": purpose},
+                success=step is not None,
+                first_success_step=step,
+                first_success_step_total=step,
+                final_success_rate=final,
+            )
+    write_run(root, "dqn", env={**ENV, "layout_seed": 1}, seed=1)
+
+
+def test_paired_rows_compare_run_by_run_over_shared_layouts_and_seeds(tmp_path):
+    from scipy import stats
+
+    from lash_cli.report.paired import compare, to_markdown
+
+    paired_runs(tmp_path)
+    runs, _ = collect([str(tmp_path)])
+    rows = {r["row"]: r for r in compare(runs, "first", pooled=True)}
+    assert set(rows) == {"LaSH 3-level, random purposes", "DQN"}
+    rand = rows["LaSH 3-level, random purposes"]
+    assert rand["against"] == "LaSH 3-level" and rand["pairs"] == 4
+    # random is sooner where the Laplacian never succeeded, later in two pairs, tied in one
+    assert (rand["sooner"], rand["later"], rand["tied"]) == (1, 2, 1)
+    assert rand["sign_p"] == pytest.approx(stats.binomtest(1, 3, 0.5).pvalue)
+    assert (rand["final_higher"], rand["final_lower"], rand["final_tied"]) == (1, 2, 1)
+    assert rand["final_difference"] == pytest.approx((-0.5 + 0 + 1.0 - 0.5) / 4)
+    dqn = rows["DQN"]  # one shared pair, where DQN never succeeds and LaSH does
+    assert (dqn["pairs"], dqn["sooner"], dqn["later"]) == (1, 0, 1)
+    md = to_markdown(list(rows.values()))
+    assert "| LaSH 3-level, random purposes | LaSH 3-level | 4 | 1 / 2 / 1 |" in md
+    # per layout: each layout's table pairs by seed only
+    separate = compare(runs, "LaSH 3-level")
+    assert sorted((r["env"], r["row"], r["pairs"]) for r in separate) == [
+        ("doorkey-16 layout 1 open_door T=100", "DQN", 1),
+        ("doorkey-16 layout 1 open_door T=100", "LaSH 3-level, random purposes", 2),
+        ("doorkey-16 open_door T=100", "LaSH 3-level, random purposes", 2),
+    ]
+
+
+def test_paired_refuses_an_unknown_row_and_runs_it_cannot_pair(tmp_path):
+    from lash_cli.core.errors import ConfigError
+    from lash_cli.report.paired import compare
+
+    paired_runs(tmp_path)
+    runs, _ = collect([str(tmp_path)])
+    with pytest.raises(ConfigError, match="'LaSH 2-level' is not a row of these runs"):
+        compare(runs, "LaSH 2-level")
+    write_run(tmp_path, "dqn_again", env={**ENV, "layout_seed": 1}, seed=1, budget=2000)
+    runs, _ = collect([str(tmp_path)])
+    with pytest.raises(ConfigError, match="two runs of layout 1 seed 1"):
+        compare(runs, "first")
+    rows = compare(runs, "first", group_by=["budget"], pooled=True)
+    assert [r["row"] for r in rows] == [  # DQN's two budgets: two rows
+        "LaSH 3-level, random purposes (budget=1000)",
+        "DQN (budget=1000)",
+        "DQN (budget=2000)",
+    ]
+
+
+def test_evaluate_cli_writes_the_paired_table(run_lash, tmp_path):
+    paired_runs(tmp_path / "runs")
+    args = ("evaluate", f"runs={tmp_path / 'runs'}", "figures=false", "layouts=pooled")
+    out = run_lash(*args, "paired=first", "hydra.run.dir=ev")
+    assert out.returncode == 0, out.stderr
+    assert "paired by layout and seed" in out.stdout and "results.json, paired.md" in out.stdout
+    md = (tmp_path / "ev" / "paired.md").read_text()
+    assert "| LaSH 3-level, random purposes | LaSH 3-level | 4 |" in md
+    result = json.loads((tmp_path / "ev" / "results.json").read_text())
+    assert [r["row"] for r in result["paired"]] == ["LaSH 3-level, random purposes", "DQN"]
+    out = run_lash(*args, "paired=nobody", "hydra.run.dir=ev2")
+    assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
+    assert "paired='nobody' is not a row" in out.stderr

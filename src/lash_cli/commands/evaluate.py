@@ -23,6 +23,7 @@ def app(cfg: DictConfig) -> None:
         out = output_dir()
         result = evaluate(ecfg, out, console)
     console.print(
-        f"[green]results:[/green] {out}/results.md, results.csv, results.json "
-        f"and {len(result['figures'])} figures in {out}/figures"
+        f"[green]results:[/green] {out}/results.md, results.csv, results.json"
+        + (", paired.md" if result["paired"] else "")
+        + f" and {len(result['figures'])} figures in {out}/figures"
     )

@@ -18,6 +18,7 @@ class EvaluateConfig(Section):
     sort: str
     layouts: Annotated[str, one_of("separate", "pooled")]
     only_env: str | None
+    paired: str | None
     figures: bool
     discover_figures: Annotated[int, at_least(0)]
     walk_steps: Annotated[int, at_least(0)]

@@ -14,6 +14,7 @@ from rich.table import Table
 
 from lash_cli.config.evaluate import EvaluateConfig
 from lash_cli.core.errors import ConfigError
+from lash_cli.report import paired as pair
 from lash_cli.report import table as tab
 from lash_cli.report.collect import RunRecord, collect
 from lash_cli.runs import atomic_write_text, write_json
@@ -31,6 +32,18 @@ def rich_tables(rows: list[dict[str, Any]], group_by: list[str]) -> list[Table]:
         for i, h in enumerate(tab.headers(group_by)):
             t.add_column(h, justify="left" if i == 0 else "right")
         for cells in tab.display_rows(part, group_by):
+            t.add_row(*cells)
+        tables.append(t)
+    return tables
+
+
+def rich_paired(rows: list[dict[str, Any]]) -> list[Table]:
+    tables = []
+    for env in dict.fromkeys(r["env"] for r in rows):
+        t = Table(title=f"{env}, paired by layout and seed")
+        for i, h in enumerate(["method", *pair.HEADERS]):
+            t.add_column(h, justify="left" if i < 2 else "right")
+        for cells in pair.display_rows([r for r in rows if r["env"] == env]):
             t.add_row(*cells)
         tables.append(t)
     return tables
@@ -67,6 +80,11 @@ def evaluate(cfg: EvaluateConfig, out: Path, console: Console) -> dict[str, Any]
     if rows:
         atomic_write_text(out / "results.md", tab.to_markdown(rows, cfg.group_by))
         atomic_write_text(out / "results.csv", tab.to_csv(rows, cfg.group_by))
+    compared = pair.compare(records, cfg.paired, cfg.group_by, pooled) if cfg.paired else []
+    for t in rich_paired(compared):
+        console.print(t)
+    if compared:
+        atomic_write_text(out / "paired.md", pair.to_markdown(compared))
     figures = draw_figures(cfg, records, out, console) if cfg.figures else []
     result = {
         "schema_version": 1,
@@ -74,6 +92,7 @@ def evaluate(cfg: EvaluateConfig, out: Path, console: Console) -> dict[str, Any]
         "runs": cfg.runs,
         "group_by": cfg.group_by,
         "rows": public,
+        "paired": compared,
         "n_runs": len(records),
         "skipped": [{"path": str(p), "reason": why} for p, why in skipped],
         "figures": [str(f) for f in figures],
