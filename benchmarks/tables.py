@@ -198,6 +198,7 @@ TABLES: dict[str, Spec] = {
         ),
         keep=lambda row: int(row["seed"]) < 4 and row["method"] != "lash_random_walk",
         pooled=True,
+        paired="first",
     ),
     "doorkey16_layouts_each": Spec(
         ("doorkey16_lash_defaults.csv", "doorkey16_frontier.csv", "doorkey16_layouts.csv"),
@@ -320,6 +321,7 @@ TABLES: dict[str, Spec] = {
         ("doorkey16_hierarchy_layouts.csv", "doorkey16_lash_defaults.csv", "doorkey16_layouts.csv"),
         keep=lambda row: int(row["seed"]) < 2 and row["method"] == "lash" and row["levels"] == "3",
         pooled=True,
+        paired="first",
     ),
     # the purpose ablation on the deep path (layout 0): the Laplacian, random and
     # position-only purposes, run together here, beside the Laplacian's 10-seed first records
@@ -348,6 +350,7 @@ TABLES: dict[str, Spec] = {
         ),
         keep=lambda row: int(row["seed"]) < 2 and row["method"] == "lash" and row["levels"] == "3",
         pooled=True,
+        paired="first",
     ),
 }
 
