@@ -1,6 +1,7 @@
-"""Paired comparisons: two rows' runs that share a layout and a seed began from the same
-level-1 walk and the same task seed, so they are compared run by run (a sign test), which
-separates rows that the success table's unpaired intervals cannot."""
+"""Paired comparisons: two rows' runs on the same layout and seed share the layout's
+difficulty (and, for two discovery variants, the level-1 walk and the task seed), so they are
+compared run by run with a sign test, which can separate rows whose unpaired intervals
+overlap."""
 
 from __future__ import annotations
 
