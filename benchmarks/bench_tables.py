@@ -296,6 +296,7 @@ explorer's cells."""
 PURPOSES_LAYOUTS = {
     "laplacian (default)": "doorkey16_deep_laplacian_layout*",
     "random (untrained encoder)": "doorkey16_deep_random_layout*",
+    "position (x, y only)": "doorkey16_deep_position_layout*",
 }
 """The same deep path on doorkey16_short's layouts 1-4, seeds 0-1 each."""
 

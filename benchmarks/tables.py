@@ -334,10 +334,11 @@ TABLES: dict[str, Spec] = {
             else "first records (CPU not recorded)"
         ),
     ),
-    # the same deep path on layouts 0-4, seeds 0-1 each: the Laplacian against random purposes
+    # the same deep path on layouts 0-4, seeds 0-1 each: the Laplacian against random and
+    # position-only purposes
     "doorkey16_deep_purpose_layouts": Spec(
         ("doorkey16_deep_purpose.csv",),
-        keep=lambda row: int(row["seed"]) < 2 and row["purpose"] in ("laplacian", "random"),
+        keep=lambda row: int(row["seed"]) < 2,
         pooled=True,
         paired="first",
     ),
