@@ -280,3 +280,4 @@ def test_evaluate_cli_writes_the_paired_table(run_lash, tmp_path):
     out = run_lash(*args, "paired=nobody", "hydra.run.dir=ev2")
     assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
     assert "paired='nobody' is not a row" in out.stderr
+    assert not (tmp_path / "ev2" / "results.md").exists()  # refused before any table is written

@@ -71,6 +71,7 @@ def evaluate(cfg: EvaluateConfig, out: Path, console: Console) -> dict[str, Any]
     pooled = cfg.layouts == "pooled"
     rows = tab.summarize(records, cfg.group_by, cfg.seed, cfg.resamples, pooled)
     rows = tab.sort_rows(rows, cfg.sort)
+    compared = pair.compare(records, cfg.paired, cfg.group_by, pooled) if cfg.paired else []
     envs = list(dict.fromkeys(r["env"] for r in rows))
     if len(envs) > 1:
         console.print(f"runs of {len(envs)} envs: one table per env")
@@ -80,7 +81,6 @@ def evaluate(cfg: EvaluateConfig, out: Path, console: Console) -> dict[str, Any]
     if rows:
         atomic_write_text(out / "results.md", tab.to_markdown(rows, cfg.group_by))
         atomic_write_text(out / "results.csv", tab.to_csv(rows, cfg.group_by))
-    compared = pair.compare(records, cfg.paired, cfg.group_by, pooled) if cfg.paired else []
     for t in rich_paired(compared):
         console.print(t)
     if compared:
