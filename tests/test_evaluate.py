@@ -196,7 +196,7 @@ def test_the_front_splits_a_method_by_its_dags_discovery_steps():
 
 def paired_runs(root: Path) -> None:
     """LaSH with the Laplacian's and with random purposes on layouts 0-1 x seeds 0-1, and DQN
-    on one of those pairs only."""
+    on layout 1 only."""
     laplacian = {(0, 0): (10, 1.0), (0, 1): (20, 1.0), (1, 0): (None, 0.0), (1, 1): (40, 0.5)}
     random = {(0, 0): (30, 0.5), (0, 1): (20, 1.0), (1, 0): (50, 1.0), (1, 1): (90, 0.0)}
     for purpose, runs in (("laplacian", laplacian), ("random", random)):
@@ -216,6 +216,7 @@ def paired_runs(root: Path) -> None:
                 final_success_rate=final,
             )
     write_run(root, "dqn", env={**ENV, "layout_seed": 1}, seed=1)
+    write_run(root, "dqn_s0", env={**ENV, "layout_seed": 1}, seed=0)
 
 
 def test_paired_rows_compare_run_by_run_over_shared_layouts_and_seeds(tmp_path):
@@ -234,14 +235,14 @@ def test_paired_rows_compare_run_by_run_over_shared_layouts_and_seeds(tmp_path):
     assert rand["sign_p"] == pytest.approx(stats.binomtest(1, 3, 0.5).pvalue)
     assert (rand["final_higher"], rand["final_lower"], rand["final_tied"]) == (1, 2, 1)
     assert rand["final_difference"] == pytest.approx((-0.5 + 0 + 1.0 - 0.5) / 4)
-    dqn = rows["DQN"]  # one shared pair, where DQN never succeeds and LaSH does
-    assert (dqn["pairs"], dqn["sooner"], dqn["later"]) == (1, 0, 1)
+    dqn = rows["DQN"]  # DQN never succeeds: later where LaSH does, tied where it does not
+    assert (dqn["pairs"], dqn["sooner"], dqn["later"], dqn["tied"]) == (2, 0, 1, 1)
     md = to_markdown(list(rows.values()))
     assert "| LaSH 3-level, random purposes | LaSH 3-level | 4 | 1 / 2 / 1 |" in md
     # per layout: each layout's table pairs by seed only
     separate = compare(runs, "LaSH 3-level")
     assert sorted((r["env"], r["row"], r["pairs"]) for r in separate) == [
-        ("doorkey-16 layout 1 open_door T=100", "DQN", 1),
+        ("doorkey-16 layout 1 open_door T=100", "DQN", 2),
         ("doorkey-16 layout 1 open_door T=100", "LaSH 3-level, random purposes", 2),
         ("doorkey-16 open_door T=100", "LaSH 3-level, random purposes", 2),
     ]

@@ -36,8 +36,13 @@ def _first(m: dict[str, Any]) -> float:
     return float(m["first_success_step"]) if m["success"] else math.inf
 
 
-def _count(diffs: list[float]) -> tuple[int, int, int]:
-    return (sum(d < 0 for d in diffs), sum(d > 0 for d in diffs), sum(d == 0 for d in diffs))
+def _count(pairs: list[tuple[float, float]]) -> tuple[int, int, int]:
+    """How many pairs (a, b) have a < b, a > b and a == b (two runs that never succeeded tie)."""
+    return (
+        sum(a < b for a, b in pairs),
+        sum(a > b for a, b in pairs),
+        sum(a == b for a, b in pairs),
+    )
 
 
 def _sign_test(wins: int, losses: int) -> float | None:
@@ -91,9 +96,10 @@ def compare(
                 continue
             shared = sorted(set(rows[label]) & set(base), key=repr)
             pairs = [(rows[label][k], base[k]) for k in shared]
-            sooner, later, tied = _count([_first(a) - _first(b) for a, b in pairs])
-            final = [a["final_success_rate"] - b["final_success_rate"] for a, b in pairs]
-            lower, higher, even = _count(final)
+            sooner, later, tied = _count([(_first(a), _first(b)) for a, b in pairs])
+            finals = [(a["final_success_rate"], b["final_success_rate"]) for a, b in pairs]
+            lower, higher, even = _count(finals)
+            final = [a - b for a, b in finals]
             out.append(
                 {
                     "env": env,
