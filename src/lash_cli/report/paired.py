@@ -75,9 +75,7 @@ def compare(
                 f"({r.path}); add group_by keys that tell them apart"
             )
         runs[key] = m
-        method = m.get("method")
-        rank = tab.METHOD_ORDER.index(method) if method in tab.METHOD_ORDER else 99
-        order.setdefault(env, {})[label] = (rank, -(m.get("levels") or 0), label)
+        order.setdefault(env, {})[label] = (tab.method_rank(m), -(m.get("levels") or 0), label)
     labels = {label for rows in tables.values() for label in rows}
     if reference != "first" and reference not in labels:
         raise ConfigError(

@@ -63,6 +63,12 @@ def method_label(m: dict[str, Any]) -> str:
     return label + (" at equal total steps" if m.get("equal_total") else "")
 
 
+def method_rank(m: dict[str, Any]) -> int:
+    """Where a run's method comes in a table: LaSH first, then the baselines, others last."""
+    method = m.get("method")
+    return METHOD_ORDER.index(method) if method in METHOD_ORDER else len(METHOD_ORDER)
+
+
 def env_label(m: dict[str, Any], pooled: bool = False) -> str:
     """The task a run was on; ``pooled``: any layout of it."""
     e = m.get("env", {})
@@ -156,9 +162,7 @@ def summarize(
             "final_mean_return": float(np.mean([x["final_mean_return"] for x in m])),
             "budget": min(x["budget"] for x in m),
             "budget_max": max(x["budget"] for x in m),
-            "_method_key": METHOD_ORDER.index(m[0]["method"])
-            if m[0]["method"] in METHOD_ORDER
-            else 99,
+            "_method_key": method_rank(m[0]),
             "_levels": m[0].get("levels") or 0,
         }
         rows.append(row)
