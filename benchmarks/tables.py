@@ -171,6 +171,7 @@ TABLES: dict[str, Spec] = {
             "presets_obstructedmaze_1dl_rnd_dceo.csv",
             "presets_obstructedmaze_1dl_dqn_total.csv",
             "presets_obstructedmaze_1dl_total.csv",
+            "presets_obstructedmaze_1dl_total_seeds24.csv",
         )
     ),
     "multiroom_n4s5": Spec(
