@@ -263,18 +263,25 @@ TABLES: dict[str, Spec] = {
             "doorkey16_explorer_latent_dqn.csv": "explorer=latent, DQN skills (no table)",
         }.get(name, "explorer=frontier (default)"),
     ),
+    # discovery's explorer over layouts 0-4, seeds 0-1 each: the default (frontier, first, the
+    # paired reference) against the uniform walk, Alg. 2's greedy chaining and explorer=latent
     "doorkey16_explorers_layouts": Spec(
         (
-            "doorkey16_explorer_latent_layouts.csv",
-            "doorkey16_explorer_latent.csv",
-            "doorkey16_layouts.csv",
             "doorkey16_lash_defaults.csv",
+            "doorkey16_layouts.csv",
+            "doorkey16_explorer_random.csv",
+            "doorkey16_explorer_random_layouts.csv",
+            "doorkey16_explorer_greedy_layouts.csv",
+            "doorkey16_explorer_latent.csv",
+            "doorkey16_explorer_latent_layouts.csv",
+            "doorkey16_explorer_latent_layouts_seed1.csv",
         ),
-        keep=lambda row: row["seed"] == "0" and row["method"] == "lash" and row["levels"] == "3",
+        keep=lambda row: int(row["seed"]) < 2 and row["method"] == "lash" and row["levels"] == "3",
         pooled=True,
         variant=lambda name, row: (
-            "explorer=latent" if "latent" in name else "explorer=frontier (default)"
+            f"explorer={row['explorer']}" if "explorer" in name else "explorer=frontier (default)"
         ),
+        paired="first",
     ),
     # the deep path on layout 0, 10 seeds: nothing keyed by observation in discovery
     # (explorer=latent, skills.learner=timed), beside the defaults and layout 0's baselines
