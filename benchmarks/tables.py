@@ -141,7 +141,11 @@ TABLES: dict[str, Spec] = {
         ),
     ),
     "lavacrossing_s9n1": Spec(
-        ("presets_lavacrossing_s9n1.csv", "presets_lavacrossing_s9n1_dqn_total.csv")
+        (
+            "presets_lavacrossing_s9n1.csv",
+            "presets_lavacrossing_s9n1_dqn_total.csv",
+            "presets_lavacrossing_s9n1_total.csv",
+        )
     ),
     "keycorridor_s3r3": Spec(
         (
