@@ -15,6 +15,7 @@ LASH = str(Path(sys.executable).with_name("lash"))
 TINY = [
     "explore_steps=400",
     "skills.steps=400",
+    "skills.fit_steps=200",
     "laplacian.steps=30",
     "laplacian.hidden=[32,32]",
     "laplacian.batch_size=64",
@@ -52,3 +53,15 @@ def run_lash(tmp_path: Path):
         return lash(*args, cwd=tmp_path, timeout=timeout)
 
     return run
+
+
+@pytest.fixture(autouse=True)
+def one_torch_thread():  # type: ignore[no-untyped-def]
+    """One torch thread per test, as every `lash` run has by default: the suite runs one worker
+    per core, and OpenMP's spinning threads slow to a crawl when another process shares them."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)

@@ -199,15 +199,6 @@ def grid() -> tuple[TrajectoryBuffer, np.ndarray, np.ndarray]:
     return grid_walks(size=7, transitions=20_000, episode=50, seed=0)
 
 
-@pytest.fixture(autouse=True)
-def one_torch_thread():  # type: ignore[no-untyped-def]
-    """One thread: OpenMP's spinning threads slow to a crawl when the suite shares the cores."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
-
-
 @pytest.mark.parametrize("objective", ["ggdo", "allo"])
 def test_learner_recovers_a_grid_laplacian(grid, objective) -> None:  # type: ignore[no-untyped-def]
     """Each shipped objective, its shipped batch, rates and offsets, on a 7x7 grid."""

@@ -105,7 +105,7 @@ def test_fitted_network_picks_the_planned_nodes():
 def test_planned_discover_keeps_its_plans_in_the_dag_and_acts_by_them(run_lash, tmp_path):
     run = tmp_path / "run"
     out = run_lash(
-        "discover", "levels=2", "skills.fit_steps=50", *TINY,
+        "discover", "levels=2", *TINY, "skills.fit_steps=50",
         f"hydra.run.dir={run}",
     )  # fmt: skip
     assert out.returncode == 0, out.stderr[-3000:]
