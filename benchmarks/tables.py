@@ -203,6 +203,7 @@ TABLES: dict[str, Spec] = {
             "doorkey16_layouts_dqn_seeds23.csv",
             "doorkey16_layouts_dceo_seeds23.csv",
             "doorkey16_layouts_rnd_seeds12.csv",
+            "doorkey16_layouts_rnd_seeds23.csv",
         ),
         keep=lambda row: int(row["seed"]) < 4 and row["method"] != "lash_random_walk",
         pooled=True,
