@@ -80,11 +80,12 @@ GRID_TARGETS = {
 
 
 def _lash_variant(name: str, row: dict[str, str], deep: str) -> str:
-    """A LaSH row's discovery: the deep path's records file, or the defaults' tables."""
+    """A LaSH row's discovery: the deep path's records files (named ``<deep>*.csv``: later
+    seeds may come in their own file), or the defaults' tables."""
     if row["method"] != "lash":
         return ""
     deep_path = "explorer=latent, skills.learner=timed (no table)"
-    return deep_path if name == deep else "defaults (tables)"
+    return deep_path if name.startswith(deep) else "defaults (tables)"
 
 
 def _keycorridor_variant(name: str, row: dict[str, str]) -> str:
@@ -94,7 +95,7 @@ def _keycorridor_variant(name: str, row: dict[str, str]) -> str:
         return f"rerun on {row['cpu']}"
     if row["method"] == "dqn":
         return "first records (CPU not recorded)"
-    return _lash_variant(name, row, "presets_keycorridor_s3r3_deep.csv")
+    return _lash_variant(name, row, "presets_keycorridor_s3r3_deep")
 
 
 TABLES: dict[str, Spec] = {
@@ -104,7 +105,7 @@ TABLES: dict[str, Spec] = {
     # total steps
     "doorkey16_grid_deep": Spec(
         ("doorkey16_grid_lash.csv", "doorkey16_grid_deep.csv", "doorkey16_grid_total.csv"),
-        variant=lambda name, row: _lash_variant(name, row, "doorkey16_grid_deep.csv"),
+        variant=lambda name, row: _lash_variant(name, row, "doorkey16_grid_deep"),
     ),
     # the task critic's target on the same DAGs: the default Bellman target against the
     # consistent operator, clipped targets and a shorter discount (agent.*), beside DQN
@@ -188,7 +189,7 @@ TABLES: dict[str, Spec] = {
             "presets_frontier.csv",
         ),
         keep=lambda row: row["id"] == "MiniGrid-MultiRoom-N4-S5-v1",
-        variant=lambda name, row: _lash_variant(name, row, "presets_multiroom_n4s5_deep.csv"),
+        variant=lambda name, row: _lash_variant(name, row, "presets_multiroom_n4s5_deep"),
     ),
     "doorkey8_layouts": Spec(("doorkey8_layouts.csv",)),
     "doorkey16_lash_defaults": Spec(("doorkey16_lash_defaults.csv",)),
