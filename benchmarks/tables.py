@@ -183,6 +183,7 @@ TABLES: dict[str, Spec] = {
         (
             "presets_multiroom_n4s5.csv",
             "presets_multiroom_n4s5_deep.csv",
+            "presets_multiroom_n4s5_deep_seeds34.csv",
             "presets_multiroom_n4s5_rnd_dceo.csv",
             "presets_multiroom_n4s5_dqn_total.csv",
             "presets_multiroom_n4s5_total.csv",
