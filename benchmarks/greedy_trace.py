@@ -26,6 +26,7 @@ from lash_cli.envs import make_env
 from lash_cli.runs import CHECKPOINT, read_checkpoint
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
+from lash_cli.skills.explore import DirectedAgent
 from lash_cli.skills.locate import locate_dag
 from lash_cli.skills.storage import load_dag
 from lash_cli.tasks import action_set, build_agent, evaluate_policy
@@ -56,9 +57,11 @@ def main() -> None:
         dag = SkillDAG(env.spec_dict(), env.action_names, env.state_fields, env.obs_spec)
     actions = action_set(dag, cfg.actions, cfg.dag_levels)
     agent = build_agent(cfg, env, dag, len(actions), np.random.default_rng(0), lambda *a: None)
+    agent.load_state_dict(state["agent"])
+    if isinstance(agent, DirectedAgent):  # solve.explore=frontier: the learner is its agent's
+        agent = agent.agent
     if not isinstance(agent, (DQNAgent, DCEOAgent)):
         raise SystemExit(f"{args.run} is a {cfg.method} run: its policy has no Q values")
-    agent.load_state_dict(state["agent"])
     names = [dag.node_name(a) for a in actions]
 
     walker = Walker(env, dag, max_node_steps=cfg.train.max_node_steps)

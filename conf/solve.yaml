@@ -23,6 +23,7 @@ solve:
   actions: augmented       # augmented: primitives ∪ skills | options: skills only | primitives
   mode: dqn                # dqn: learn the task | random_walk: uniform over the action set
   levels: null             # use the skills of levels 1..levels only; null = all
+  explore: epsilon         # the ε-share of decisions: epsilon: uniform over the action set (the paper) | frontier: baseline=frontier's explorer over the primitives, planning on this run's outcomes (exact observations as keys)
 
 hydra:
   help:

@@ -124,6 +124,58 @@ def test_solve_augmented_and_random_walk(run_lash, tmp_path, dag):
     assert m["levels"] == 1 and m["actions"] == "options" and m["n_actions"] == 4
 
 
+def test_solve_explore_frontier_directs_the_epsilon_share_of_decisions(run_lash, tmp_path, dag):
+    """With ε = 1 throughout every decision is exploratory, so no network choice enters: the
+    frontier explorer over the primitives opens the door sooner than the uniform choice."""
+    first = {}
+    for explore in ("epsilon", "frontier"):
+        out = run_lash(
+            "solve",
+            f"dag={dag}",
+            *TINY_TASK,
+            "train.epsilon_end=1.0",
+            "solve.actions=primitives",
+            f"solve.explore={explore}",
+            f"hydra.run.dir={explore}",
+        )
+        assert out.returncode == 0, out.stderr
+        m = json.loads((tmp_path / explore / "metrics.json").read_text())
+        assert m["explore"] == explore
+        first[explore] = m["first_success_step"] or m["budget"] + 1
+    assert first["frontier"] < first["epsilon"], first
+    runs = f"runs=[{tmp_path / 'epsilon'},{tmp_path / 'frontier'}]"
+    out = run_lash("evaluate", runs, "figures=false", "resamples=200", "hydra.run.dir=ev")
+    assert out.returncode == 0, out.stderr
+    rows = json.loads((tmp_path / "ev" / "results.json").read_text())["rows"]
+    assert {r["method"] for r in rows} == {
+        "LaSH 2-level (primitives)",
+        "LaSH 2-level (primitives), frontier task exploration",
+    }
+
+
+def test_the_planned_task_policy_holds_the_reward_it_found(run_lash, tmp_path, dag):
+    """solve.mode=planned, and its control without skills (baseline=frontier_planned): the
+    final policy is value iteration's on the run's outcomes, so a door opened once is opened
+    again from the start, unlike the random walk's."""
+    runs = {
+        "random": ("baseline", "baseline=random"),
+        "planned": ("solve", f"dag={dag}", "solve.mode=planned", "solve.explore=frontier"),
+        "control": ("baseline", "baseline=frontier_planned"),
+    }
+    m = {}
+    for name, args in runs.items():
+        out = run_lash(*args, *TINY_TASK, "train.eval_episodes=10", f"hydra.run.dir={name}")
+        assert out.returncode == 0, out.stderr
+        m[name] = json.loads((tmp_path / name / "metrics.json").read_text())
+        assert m[name]["success"], name
+    assert m["planned"]["mode"] == m["control"]["mode"] == "planned"
+    assert m["control"]["explore"] == "frontier" and m["control"]["actions"] == "primitives"
+    assert (tmp_path / "planned" / "value_function.png").is_file()
+    assert m["planned"]["final_success_rate"] >= 0.8, m["planned"]["eval"]
+    assert m["control"]["final_success_rate"] >= 0.8, m["control"]["eval"]
+    assert m["random"]["final_success_rate"] < 0.5, m["random"]["eval"]
+
+
 def test_seeded_run_is_reproduced_exactly_and_seeds_differ(run_lash, tmp_path, dag):
     def result(seed: int, name: str) -> tuple[dict, str]:
         out = run_lash("solve", f"dag={dag}", *TINY_TASK, f"seed={seed}", f"hydra.run.dir={name}")
@@ -155,6 +207,10 @@ def test_bad_task_input_is_one_line_and_overwrites_nothing(run_lash, tmp_path, d
         ([f"dag={dag}", "env.layout_seed=3"], "env layout_seed is 0 in the DAG, 3 here"),
         ([f"dag={dag}", "solve.levels=5"], "solve.levels=5 is invalid"),
         ([f"dag={dag}", "solve.actions=sideways"], "solve.actions='sideways' is unknown"),
+        (
+            [f"dag={dag}", "solve.mode=random_walk", "solve.explore=frontier"],
+            "solve.mode=random_walk has none: leave solve.explore=epsilon",
+        ),
         ([f"dag={dag}", "budget=-5"], "budget=-5 is invalid"),
         ([f"dag={dag}", "budget=abc"], "budget='abc' is invalid: must be an integer"),
         ([f"dag={dag}", "train.eval_epsilon=2"], "train.eval_epsilon=2.0 is invalid"),

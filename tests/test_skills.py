@@ -7,9 +7,12 @@ import numpy as np
 import pytest
 import torch
 
+from lash_cli.agents.learner import LinearSchedule
+from lash_cli.agents.task import DQNAgent, task_schedule
+from lash_cli.config.agent import DQNConfig, TrainConfig
 from lash_cli.config.discover import ExplorerConfig
 from lash_cli.config.env import EnvConfig
-from lash_cli.core.decisions import chain
+from lash_cli.core.decisions import Outcome, chain
 from lash_cli.core.errors import ConfigError
 from lash_cli.core.networks import Encoder, QNetwork
 from lash_cli.core.spaces import ObsSpec
@@ -17,6 +20,7 @@ from lash_cli.envs import enumerate_states, make_env
 from lash_cli.skills.dag import Level, Skill, SkillDAG
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.explore import (
+    DirectedAgent,
     FrontierExplorer,
     GreedyExplorer,
     LatentExplorer,
@@ -26,6 +30,7 @@ from lash_cli.skills.explore import (
     explore,
 )
 from lash_cli.skills.model import OutcomeModel
+from lash_cli.skills.planned_task import PlannedAgent
 from lash_cli.skills.purpose import EigenPurpose, choose_eigenvectors
 from lash_cli.skills.storage import DAGError, load_dag, save_dag
 
@@ -191,6 +196,52 @@ def test_frontier_explorer_plans_its_way_to_the_nearest_untried_node():
     assert FrontierExplorer(copy).select(b, dag, np.random.default_rng(0)) == 1
     model.add(c, 1, a, 1)  # what the model learns, the explorer knows: node 1 is tried now
     assert {fr.select(c, dag, np.random.default_rng(i)) for i in range(50)} == set(range(2, n))
+
+
+def test_the_directed_agent_explores_by_the_frontier_over_primitives_else_acts_greedily():
+    """solve.explore=frontier: the ε-share of decisions is the frontier explorer's, among the
+    primitives (the first ``n_primitives`` actions); the rest are the learner's greedy ones."""
+    agent_cfg = DQNConfig.of("dqn", hidden=[8])
+    a, b = (np.array(v, np.float32) for v in ([0, 0], [1, 0]))
+
+    def directed(epsilon: float, seed: int) -> DirectedAgent:
+        train = TrainConfig.of("default", epsilon_start=epsilon, epsilon_end=epsilon)
+        rng = np.random.default_rng(seed)
+        torch.manual_seed(0)
+        dqn = DQNAgent(V2, 10, agent_cfg, train, 100, 0, rng)
+        return DirectedAgent(dqn, V2, 3, task_schedule(train, 100), rng)
+
+    explorers = [directed(1.0, i) for i in range(30)]
+    assert {d.act(a, 0) for d in explorers} == {0, 1, 2}
+    for d in explorers:  # nodes 0 and 1 tried from a: the frontier takes the untried one
+        for node in (0, 1):
+            d.model.add(a, node, b, 1)
+    assert {d.act(a, 0) for d in explorers} == {2}
+    greedy = directed(0.0, 0)
+    best = int(greedy.agent.learner.critic.q_values(b[None])[0, 0].argmax())
+    assert {greedy.act(b, 0) for _ in range(10)} == {best}
+
+
+def test_the_planned_task_agent_walks_uniformly_until_a_reward_then_follows_its_plan():
+    """solve.mode=planned: value iteration on the recorded outcomes and rewards."""
+    a, b, goal = (np.array(v, np.float32) for v in ([0, 0], [1, 0], [2, 0]))
+    agent = PlannedAgent(V2, 4, 0.99, LinearSchedule(0.0, 0.0, 1), np.random.default_rng(0))
+
+    def outcome(obs: np.ndarray, reward: float = 0.0) -> Outcome:
+        done = reward > 0
+        return Outcome(obs=obs, state=(), steps=1, reward=reward, terminated=done, ended=done)
+
+    for node in range(4):  # from a only node 2 leads on (to b)
+        agent.observe(a, node, outcome(b if node == 2 else a), 0)
+    assert {agent.greedy(a, 0.0) for _ in range(40)} == {0, 1, 2, 3}  # no reward seen yet
+    for node in range(4):  # from b node 3 reaches the goal
+        agent.observe(b, node, outcome(goal, 1.0) if node == 3 else outcome(b), 0)
+    assert {agent.greedy(a, 0.0) for _ in range(20)} == {2}
+    assert {agent.greedy(b, 0.0) for _ in range(20)} == {3}
+    np.testing.assert_allclose(agent.values(np.stack([a, b])), [0.99, 1.0])
+    copy = PlannedAgent(V2, 4, 0.99, LinearSchedule(0.0, 0.0, 1), np.random.default_rng(1))
+    copy.load_state_dict(agent.state_dict())
+    assert copy.greedy(a, 0.0) == 2 and copy.greedy(b, 0.0) == 3
 
 
 def test_a_terminal_state_is_absorbing_so_the_frontier_does_not_head_back_to_it():

@@ -17,9 +17,9 @@ import numpy as np
 import torch
 
 from lash_cli.agents.dceo import DCEOAgent
-from lash_cli.agents.learner import LogFn
+from lash_cli.agents.learner import LinearSchedule, LogFn
 from lash_cli.agents.rnd import RND
-from lash_cli.agents.task import DQNAgent, RandomAgent, TaskAgent
+from lash_cli.agents.task import DQNAgent, RandomAgent, TaskAgent, task_schedule
 from lash_cli.config.task import TaskRunConfig
 from lash_cli.core.decisions import Outcome
 from lash_cli.core.state import RandomState, Stateful
@@ -34,8 +34,9 @@ from lash_cli.report.figures import WorldMap, grid_figure, save_figure, visits_a
 from lash_cli.runs import Run, RunLoop, atomic_write_text, flatten_config
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
-from lash_cli.skills.explore import ExplorerAgent
+from lash_cli.skills.explore import DirectedAgent, ExplorerAgent
 from lash_cli.skills.locate import discovery_of
+from lash_cli.skills.planned_task import PlannedAgent
 from lash_cli.skills.storage import load_dag
 
 
@@ -59,6 +60,10 @@ def build_agent(
     consistent = cfg.agent.operator == "consistent"
     if cfg.method in ("random", "lash_random_walk"):
         return RandomAgent(n_actions, rng)
+    schedule = task_schedule(cfg.train, cfg.budget)
+    if cfg.mode == "planned":  # solve.mode=planned, baseline=frontier_planned
+        planned = PlannedAgent(spec, n_actions, cfg.agent.gamma, schedule, rng)
+        return directed(cfg, planned, dag, schedule, rng)
     if cfg.method == "frontier":
         return ExplorerAgent(dag, rng)
     if cfg.method == "dceo":
@@ -77,7 +82,7 @@ def build_agent(
             consistent,
         )
     relabel = RND(spec, cfg.rnd, cfg.seed + 7, cfg.agent.torso) if cfg.rnd is not None else None
-    return DQNAgent(
+    dqn = DQNAgent(
         spec,
         n_actions,
         cfg.agent,
@@ -90,6 +95,21 @@ def build_agent(
         value_range,
         consistent,
     )
+    return directed(cfg, dqn, dag, schedule, rng)
+
+
+def directed(
+    cfg: TaskRunConfig,
+    agent: TaskAgent,
+    dag: SkillDAG,
+    schedule: LinearSchedule,
+    rng: np.random.Generator,
+) -> TaskAgent:
+    """``agent``, with its ε-share of decisions the frontier explorer's where
+    ``solve.explore=frontier``."""
+    if cfg.explore != "frontier":
+        return agent
+    return DirectedAgent(agent, dag.spec, dag.n_primitives, schedule, rng)
 
 
 def evaluate_policy(
@@ -149,6 +169,8 @@ def first_metrics(
         "seed": cfg.seed,
         "budget": cfg.budget,
         "actions": cfg.actions,
+        "mode": cfg.mode,
+        "explore": cfg.explore,
         "n_actions": len(actions),
         "action_names": [dag.node_name(a) for a in actions],
         "dag": str(cfg.dag) if cfg.dag is not None else None,

@@ -1,4 +1,5 @@
-"""The ``baseline`` group: dqn, rnd, dceo, random (conf/baseline/*.yaml)."""
+"""The ``baseline`` group: dqn, rnd, dceo, random, frontier, frontier_planned
+(conf/baseline/*.yaml)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from lash_cli.config import Section, at_least, positive, unit, widths
 from lash_cli.config.laplacian import LaplacianConfig
 from lash_cli.core.errors import ConfigError
 
-BASELINES = ("dqn", "rnd", "dceo", "random", "frontier")
+BASELINES = ("dqn", "rnd", "dceo", "random", "frontier", "frontier_planned")
 
 
 @dataclass(frozen=True)

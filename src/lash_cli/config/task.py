@@ -16,7 +16,8 @@ from lash_cli.config.env import EnvConfig, QualityConfig, check_torso
 from lash_cli.core.errors import ConfigError
 
 ACTION_SETS = ("augmented", "options", "primitives")
-MODES = ("dqn", "random_walk")
+MODES = ("dqn", "planned", "random_walk")
+TASK_EXPLORERS = ("epsilon", "frontier")
 
 
 @dataclass(frozen=True)
@@ -24,6 +25,14 @@ class SolveConfig(Section):
     actions: Annotated[str, one_of(*ACTION_SETS)]
     mode: Annotated[str, one_of(*MODES)]
     levels: Annotated[int | None, at_least(1)]
+    explore: Annotated[str, one_of(*TASK_EXPLORERS)]
+
+    def check(self, prefix: str) -> None:
+        if self.explore != "epsilon" and self.mode == "random_walk":
+            raise ConfigError(
+                f"{prefix}.explore={self.explore} directs the ε-share of a learner's decisions; "
+                f"{prefix}.mode=random_walk has none: leave {prefix}.explore=epsilon"
+            )
 
 
 @dataclass(frozen=True)
@@ -81,6 +90,8 @@ class TaskRunConfig:
     budget: int
     resume: bool
     actions: str = "primitives"
+    mode: str = "dqn"
+    explore: str = "epsilon"
     dag_spec: str | None = None
     runs_root: Path = Path("outputs")
     dag: Path | None = None
@@ -99,8 +110,11 @@ class TaskRunConfig:
         if m.get("command") == "baseline":
             b = BaselineCommand.parse(m)
             kind = b.baseline
+            planned = kind.name == "frontier_planned"  # solve.mode=planned, explore=frontier
             return cls(
                 method=kind.name,
+                mode="planned" if planned else "dqn",
+                explore="frontier" if planned else "epsilon",
                 rnd=kind.rnd,
                 dceo=kind.dceo,
                 equal_total_spec=b.equal_total,
@@ -108,8 +122,10 @@ class TaskRunConfig:
             )
         s = SolveCommand.parse(m)
         return cls(
-            method="lash" if s.solve.mode == "dqn" else "lash_random_walk",
+            method="lash_random_walk" if s.solve.mode == "random_walk" else "lash",
+            mode=s.solve.mode,
             actions=s.solve.actions,
+            explore=s.solve.explore,
             dag_spec=s.dag,
             runs_root=Path(s.runs_root),
             dag_levels=s.solve.levels,

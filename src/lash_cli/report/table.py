@@ -17,13 +17,23 @@ from scipy import stats
 
 from lash_cli.report.collect import RunRecord
 
-METHOD_ORDER = ("lash", "lash_random_walk", "frontier", "dceo", "rnd", "dqn", "random")
+METHOD_ORDER = (
+    "lash",
+    "lash_random_walk",
+    "frontier",
+    "frontier_planned",
+    "dceo",
+    "rnd",
+    "dqn",
+    "random",
+)
 BASELINE_NAMES = {
     "dqn": "DQN",
     "rnd": "RND",
     "dceo": "DCEO",
     "random": "Primitives (random walk)",
     "frontier": "Frontier explorer (primitives)",
+    "frontier_planned": "Frontier explorer + planned policy (primitives)",
 }
 COLUMNS = (
     "env",
@@ -58,6 +68,10 @@ def method_label(m: dict[str, Any]) -> str:
             label += f", {found['hierarchy']}"
         if m.get("actions", "augmented") != "augmented":
             label += f" ({m['actions']})"
+        if m.get("mode", "dqn") == "planned":
+            label += ", planned task policy"
+        if m.get("explore", "epsilon") != "epsilon":
+            label += f", {m['explore']} task exploration"
         return label + (" random walk" if method == "lash_random_walk" else "")
     label = BASELINE_NAMES.get(method, str(method))
     return label + (" at equal total steps" if m.get("equal_total") else "")

@@ -18,6 +18,8 @@ from typing import Protocol
 import numpy as np
 import torch
 
+from lash_cli.agents.learner import LinearSchedule
+from lash_cli.agents.task import TaskAgent
 from lash_cli.config.discover import ExplorerConfig
 from lash_cli.core import device
 from lash_cli.core.decisions import DecisionHook, Outcome
@@ -86,15 +88,20 @@ class FrontierExplorer:
         self._planned_for: tuple[int, ...] | None = None  # (pairs, changes, terminals, nodes)
 
     def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int:
+        return self.choose(obs, dag.n_nodes, rng)
+
+    def choose(self, obs: np.ndarray, n_actions: int, rng: np.random.Generator) -> int:
+        """The decision among ``n_actions`` choices, whatever they run (DAG nodes, or a
+        task's action set)."""
         state = self.model.get(obs, explored=self.explored)
         if state is None:
-            return int(rng.integers(dag.n_nodes))
-        nxt, steps = self.model.tables(dag.n_nodes, explored=self.explored)
+            return int(rng.integers(n_actions))
+        nxt, steps = self.model.tables(n_actions, explored=self.explored)
         untried = np.flatnonzero(nxt[state] < 0)
         if len(untried):
             return int(rng.choice(untried))
         pairs = self.model.explored_pairs if self.explored else self.model.pairs
-        now = (pairs, self.model.changes, self.model.terminals, dag.n_nodes)
+        now = (pairs, self.model.changes, self.model.terminals, n_actions)
         if self.q is None or self._planned_for != now or state >= len(self.q):
             q, _ = value_iteration(
                 nxt, steps, self.GAMMA, unknown=1.0, tol=0.0, max_iterations=self.HORIZON
@@ -225,6 +232,56 @@ class ExplorerAgent:
         return {"model": self.model.state_dict()}
 
     def load_state_dict(self, state: State) -> None:
+        self.model.load_state_dict(state["model"])
+        self.explorer = FrontierExplorer(self.model)
+
+
+class DirectedAgent:
+    """A task agent whose ε-share of decisions is chosen by the frontier explorer over the
+    primitives instead of uniformly over the action set (``solve.explore=frontier``); the
+    greedy decisions, the learning and the evaluation are ``agent``'s. The explorer is the one
+    of ``baseline=frontier``, planning on a model of this run's own outcomes keyed by the exact
+    observation; ``agent`` learns from its steps off-policy. (The primitives come first in
+    every action set; over the whole set the frontier spends its steps trying every skill
+    from every state.)"""
+
+    def __init__(
+        self,
+        agent: TaskAgent,
+        spec: ObsSpec,
+        n_primitives: int,
+        epsilon: LinearSchedule,
+        rng: np.random.Generator,
+    ) -> None:
+        self.agent, self.n_primitives, self.epsilon, self.rng = agent, n_primitives, epsilon, rng
+        self.n_actions = agent.n_actions
+        self.model = OutcomeModel(spec)
+        self.explorer = FrontierExplorer(self.model)
+
+    @property
+    def updates(self) -> int:
+        return self.agent.updates
+
+    def act(self, obs: np.ndarray, step: int) -> int:
+        if self.rng.random() < self.epsilon(step):
+            return self.explorer.choose(obs, self.n_primitives, self.rng)
+        return self.agent.greedy(obs, 0.0)
+
+    def greedy(self, obs: np.ndarray, epsilon: float) -> int:
+        return self.agent.greedy(obs, epsilon)
+
+    def observe(self, obs: np.ndarray, action: int, out: Outcome, step: int) -> None:
+        self.model.record(obs, action, out.obs, out.steps, out.reward, out.terminated)
+        self.agent.observe(obs, action, out, step)
+
+    def values(self, obs: np.ndarray) -> np.ndarray | None:
+        return self.agent.values(obs)
+
+    def state_dict(self) -> State:
+        return {"agent": self.agent.state_dict(), "model": self.model.state_dict()}
+
+    def load_state_dict(self, state: State) -> None:
+        self.agent.load_state_dict(state["agent"])
         self.model.load_state_dict(state["model"])
         self.explorer = FrontierExplorer(self.model)
 
