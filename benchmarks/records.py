@@ -18,6 +18,7 @@ from pathlib import Path
 ENV_FIELDS = ("id", "obs", "size", "layout_seed", "max_steps", "task", "layout_range")
 RUN_FIELDS = ("command", "method", "levels", "actions", "seed", "budget")
 DISCOVERY_FIELDS = ("purpose", "hierarchy", "learner", "reward_unit", "explorer")
+TASK_FIELDS = ("mode", "explore")  # solve.mode and solve.explore (absent before they existed)
 RESULT_FIELDS = (
     "success",
     "first_success_step",
@@ -34,6 +35,7 @@ FIELDS = (
     *RESULT_FIELDS,
     "equal_total_steps",  # a baseline at equal total steps: the DAG's discovery steps it got
     *DISCOVERY_FIELDS,  # a solve run: how its DAG was discovered (the ablations' labels)
+    *TASK_FIELDS,
     "wall_seconds",  # what the run cost (docs/cluster.md), on whatever else shared the cores
     "episodes",  # training episodes, and how many of them succeeded
     "successful_episodes",
@@ -54,6 +56,7 @@ def record(path: Path, root: Path) -> dict | None:
         **{k: m[k] for k in RESULT_FIELDS},
         "equal_total_steps": total["discovery_env_steps"] if total else None,
         **{k: found.get(k) for k in DISCOVERY_FIELDS},
+        **{k: m.get(k) for k in TASK_FIELDS},
         "wall_seconds": round(m["wall_seconds"], 1) if "wall_seconds" in m else None,
         "episodes": m.get("episodes"),
         "successful_episodes": m.get("successful_episodes"),

@@ -33,7 +33,7 @@ from lash_cli.report.collect import RunRecord
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_tables import BENCH_TABLES  # noqa: E402
-from records import RESULT_FIELDS  # noqa: E402  (the writer of the records read here)
+from records import RESULT_FIELDS, TASK_FIELDS  # noqa: E402  (the writer of the records read here)
 
 ROOT = Path(__file__).resolve().parent.parent
 RECORDS = ROOT / "benchmarks" / "results" / "records"
@@ -197,6 +197,11 @@ TABLES: dict[str, Spec] = {
     "doorkey16_lash_defaults": Spec(("doorkey16_lash_defaults.csv",)),
     # DoorKey-16 over layouts 0-4: layout 0's LaSH and frontier rows are the first seeds of
     # their 10-seed records, so every layout has the same seeds
+    # the task phase on the defaults' DAGs over layouts 0-4: DQN or a plan on the recorded
+    # outcomes, the ε-share uniform or the frontier's, and both without skills (the control)
+    "doorkey16_goal_task_policy": Spec(
+        ("doorkey16_goal_task_policy.csv",), pooled=True, paired="first"
+    ),
     "doorkey16_layouts": Spec(
         (
             "doorkey16_lash_defaults.csv",
@@ -397,6 +402,7 @@ def metrics(row: dict[str, str]) -> dict[str, Any]:
     return {
         **{k: v[k] for k in ("command", "method", "levels", "actions", "seed", "budget")},
         **{k: v[k] for k in RESULT_FIELDS},
+        **{k: v[k] for k in TASK_FIELDS if v.get(k) is not None},
         "env": env,
         "first_success_step_total": None if first is None else first + v["pretrain_env_steps"],
         "equal_total": {"discovery_env_steps": v["equal_total_steps"]}

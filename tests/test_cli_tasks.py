@@ -83,18 +83,20 @@ def test_each_baseline_writes_the_metrics_contract(run_lash, tmp_path, baseline,
     assert m["pretrain_env_steps"] == 0 and m["actions"] == "primitives"
 
 
+def task_run(run_lash, folder: Path, name: str, *args: str) -> dict:
+    """``lash <args[0]>`` on the tiny task, ``args[1:]`` overriding it, in ``folder/name``:
+    its metrics.json."""
+    out = run_lash(*args[:1], *TINY_TASK, *args[1:], f"hydra.run.dir={name}")
+    assert out.returncode == 0, out.stderr
+    return json.loads((folder / name / "metrics.json").read_text())
+
+
 def test_the_frontier_explorer_opens_the_door_before_the_random_walk(run_lash, tmp_path):
     first = {}
     for baseline in ("random", "frontier"):
-        out = run_lash(
-            "baseline",
-            f"baseline={baseline}",
-            *TINY_TASK,
-            "budget=3000",
-            f"hydra.run.dir={baseline}",
+        m = task_run(
+            run_lash, tmp_path, baseline, "baseline", f"baseline={baseline}", "budget=3000"
         )
-        assert out.returncode == 0, out.stderr
-        m = json.loads((tmp_path / baseline / "metrics.json").read_text())
         assert m["success"], baseline
         first[baseline] = m["first_success_step"]
     assert first["frontier"] < first["random"], first
@@ -129,17 +131,16 @@ def test_solve_explore_frontier_directs_the_epsilon_share_of_decisions(run_lash,
     frontier explorer over the primitives opens the door sooner than the uniform choice."""
     first = {}
     for explore in ("epsilon", "frontier"):
-        out = run_lash(
+        m = task_run(
+            run_lash,
+            tmp_path,
+            explore,
             "solve",
             f"dag={dag}",
-            *TINY_TASK,
             "train.epsilon_end=1.0",
             "solve.actions=primitives",
             f"solve.explore={explore}",
-            f"hydra.run.dir={explore}",
         )
-        assert out.returncode == 0, out.stderr
-        m = json.loads((tmp_path / explore / "metrics.json").read_text())
         assert m["explore"] == explore
         first[explore] = m["first_success_step"] or m["budget"] + 1
     assert first["frontier"] < first["epsilon"], first
@@ -164,9 +165,7 @@ def test_the_planned_task_policy_holds_the_reward_it_found(run_lash, tmp_path, d
     }
     m = {}
     for name, args in runs.items():
-        out = run_lash(*args, *TINY_TASK, "train.eval_episodes=10", f"hydra.run.dir={name}")
-        assert out.returncode == 0, out.stderr
-        m[name] = json.loads((tmp_path / name / "metrics.json").read_text())
+        m[name] = task_run(run_lash, tmp_path, name, *args, "train.eval_episodes=10")
         assert m[name]["success"], name
     assert m["planned"]["mode"] == m["control"]["mode"] == "planned"
     assert m["control"]["explore"] == "frontier" and m["control"]["actions"] == "primitives"
