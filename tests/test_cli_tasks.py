@@ -210,6 +210,10 @@ def test_bad_task_input_is_one_line_and_overwrites_nothing(run_lash, tmp_path, d
             [f"dag={dag}", "solve.mode=random_walk", "solve.explore=frontier"],
             "solve.mode=random_walk has none: leave solve.explore=epsilon",
         ),
+        (
+            [f"dag={dag}", "solve.actions=options", "solve.explore=frontier"],
+            "solve.actions=options leaves out: use solve.actions=augmented or primitives",
+        ),
         ([f"dag={dag}", "budget=-5"], "budget=-5 is invalid"),
         ([f"dag={dag}", "budget=abc"], "budget='abc' is invalid: must be an integer"),
         ([f"dag={dag}", "train.eval_epsilon=2"], "train.eval_epsilon=2.0 is invalid"),

@@ -33,6 +33,12 @@ class SolveConfig(Section):
                 f"{prefix}.explore={self.explore} directs the ε-share of a learner's decisions; "
                 f"{prefix}.mode=random_walk has none: leave {prefix}.explore=epsilon"
             )
+        if self.explore == "frontier" and self.actions == "options":
+            raise ConfigError(
+                f"{prefix}.explore=frontier explores with the primitives, which "
+                f"{prefix}.actions=options leaves out: use {prefix}.actions=augmented or "
+                "primitives, or leave solve.explore=epsilon"
+            )
 
 
 @dataclass(frozen=True)
