@@ -242,8 +242,8 @@ class DirectedAgent:
     greedy decisions, the learning and the evaluation are ``agent``'s. The explorer is the one
     of ``baseline=frontier``, planning on a model of this run's own outcomes keyed by the exact
     observation; ``agent`` learns from its steps off-policy. (The primitives come first in
-    every action set; over the whole set the frontier spends its steps trying every skill
-    from every state.)"""
+    the action sets it accepts, augmented and primitives; over the whole set the frontier
+    spends its steps trying every skill from every state.)"""
 
     def __init__(
         self,
