@@ -36,6 +36,7 @@ from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.explore import DirectedAgent, ExplorerAgent
 from lash_cli.skills.locate import discovery_of
+from lash_cli.skills.model import OutcomeModel
 from lash_cli.skills.planned_task import PlannedAgent
 from lash_cli.skills.storage import load_dag
 
@@ -63,7 +64,7 @@ def build_agent(
     schedule = task_schedule(cfg.train, cfg.budget)
     if cfg.mode == "planned":  # solve.mode=planned, baseline=frontier_planned
         planned = PlannedAgent(spec, n_actions, cfg.agent.gamma, schedule, rng)
-        return directed(cfg, planned, dag, schedule, rng)
+        return directed(cfg, planned, dag, schedule, rng, planned.model)
     if cfg.method == "frontier":
         return ExplorerAgent(dag, rng)
     if cfg.method == "dceo":
@@ -104,12 +105,13 @@ def directed(
     dag: SkillDAG,
     schedule: LinearSchedule,
     rng: np.random.Generator,
+    model: OutcomeModel | None = None,
 ) -> TaskAgent:
     """``agent``, with its ε-share of decisions the frontier explorer's where
-    ``solve.explore=frontier``."""
+    ``solve.explore=frontier`` (on ``model``, the agent's own, where it keeps one)."""
     if cfg.explore != "frontier":
         return agent
-    return DirectedAgent(agent, dag.spec, dag.n_primitives, schedule, rng)
+    return DirectedAgent(agent, dag.spec, dag.n_primitives, schedule, rng, model)
 
 
 def evaluate_policy(

@@ -252,10 +252,14 @@ class DirectedAgent:
         n_primitives: int,
         epsilon: LinearSchedule,
         rng: np.random.Generator,
+        model: OutcomeModel | None = None,
     ) -> None:
+        """``model``: the agent's own outcome model, fed by its ``observe`` (the planned
+        agent's), read here rather than recorded twice; None: a model of its own."""
         self.agent, self.n_primitives, self.epsilon, self.rng = agent, n_primitives, epsilon, rng
         self.n_actions = agent.n_actions
-        self.model = OutcomeModel(spec)
+        self.owns_model = model is None
+        self.model = OutcomeModel(spec) if model is None else model
         self.explorer = FrontierExplorer(self.model)
 
     @property
@@ -271,18 +275,21 @@ class DirectedAgent:
         return self.agent.greedy(obs, epsilon)
 
     def observe(self, obs: np.ndarray, action: int, out: Outcome, step: int) -> None:
-        self.model.record(obs, action, out.obs, out.steps, out.reward, out.terminated)
+        if self.owns_model:
+            self.model.record(obs, action, out.obs, out.steps, out.reward, out.terminated)
         self.agent.observe(obs, action, out, step)
 
     def values(self, obs: np.ndarray) -> np.ndarray | None:
         return self.agent.values(obs)
 
     def state_dict(self) -> State:
-        return {"agent": self.agent.state_dict(), "model": self.model.state_dict()}
+        state = {"agent": self.agent.state_dict()}
+        return {**state, "model": self.model.state_dict()} if self.owns_model else state
 
     def load_state_dict(self, state: State) -> None:
         self.agent.load_state_dict(state["agent"])
-        self.model.load_state_dict(state["model"])
+        if self.owns_model:
+            self.model.load_state_dict(state["model"])
         self.explorer = FrontierExplorer(self.model)
 
 
