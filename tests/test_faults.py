@@ -248,3 +248,20 @@ def test_a_damaged_checkpoint_is_refused_with_one_line(run_lash, tmp_path):
     assert (tmp_path / "r" / "metrics.json").read_text() == before  # nothing overwritten
     assert out.stderr.strip().startswith("lash baseline: resume=true:")
     assert "checkpoint.safetensors is unreadable" in out.stderr
+
+
+def test_a_signal_while_the_figures_are_written_marks_the_run_interrupted(tmp_path, monkeypatch):
+    """The budget is spent and evaluated but the figures are not all written: metrics.json says
+    interrupted (resume=true redoes them from the last checkpoint), never "running"."""
+    import lash_cli.tasks
+    from lash_cli.cli import main
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(lash_cli.tasks, "write_figures", interrupted)
+    monkeypatch.chdir(tmp_path)
+    assert main(["baseline", *TINY_TASK, "hydra.run.dir=run"]) == 130
+    m = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert m["status"] == "interrupted" and m["error"] == "interrupted in figures"
+    assert m["env_steps"] == 400 and m["final_success_rate"] is not None

@@ -244,6 +244,30 @@ def test_the_planned_task_agent_walks_uniformly_until_a_reward_then_follows_its_
     assert copy.greedy(a, 0.0) == 2 and copy.greedy(b, 0.0) == 3
 
 
+def test_the_planned_task_agent_resumes_on_the_plan_it_was_acting_on():
+    """A plan is kept until the model grows by REPLAN_GROWTH: a checkpoint carries it, so a
+    resumed run acts as the uninterrupted one would, not on a fresh plan."""
+    chain = [np.array([i, 0], np.float32) for i in range(61)]
+
+    def outcome(obs: np.ndarray, reward: float = 0.0) -> Outcome:
+        done = reward > 0
+        return Outcome(obs=obs, state=(), steps=1, reward=reward, terminated=done, ended=done)
+
+    agent = PlannedAgent(V2, 2, 0.9, LinearSchedule(0.0, 0.0, 1), np.random.default_rng(0))
+    for i in range(59):  # action 0 walks the chain; its last step is rewarded
+        agent.observe(chain[i], 0, outcome(chain[i + 1]), 0)
+    agent.observe(chain[59], 0, outcome(chain[60], 1.0), 0)
+    assert agent.greedy(chain[0], 0.0) == 0
+    agent.observe(chain[0], 1, outcome(chain[58]), 0)  # a shortcut, one pair more: no replan
+    assert agent.greedy(chain[0], 0.0) == 0
+    fresh = PlannedAgent(V2, 2, 0.9, LinearSchedule(0.0, 0.0, 1), np.random.default_rng(0))
+    fresh.load_state_dict({k: v for k, v in agent.state_dict().items() if k != "plan"})
+    assert fresh.greedy(chain[0], 0.0) == 1  # planned now, the shortcut wins
+    resumed = PlannedAgent(V2, 2, 0.9, LinearSchedule(0.0, 0.0, 1), np.random.default_rng(0))
+    resumed.load_state_dict(agent.state_dict())
+    assert resumed.greedy(chain[0], 0.0) == 0
+
+
 def test_a_terminal_state_is_absorbing_so_the_frontier_does_not_head_back_to_it():
     dag = small_dag(levels=1)
     n = dag.n_nodes

@@ -231,20 +231,21 @@ def run_task(cfg: TaskRunConfig, run: Run, config: Mapping[str, Any]) -> dict[st
         run.log("charts/SPS", walker.env_steps / max(train_seconds, 1e-9), walker.env_steps)
         loop.stage = "evaluation"
         evaluation, eval_walker = evaluate_policy(cfg, dag, actions, agent)
-    loop.metrics.update(so_far())
-    loop.metrics.update(
-        {
-            "eval": evaluation,
-            "final_success_rate": evaluation["success_rate"],
-            "final_mean_return": evaluation["mean_return"],
-            "updates": agent.updates,
-            "train_seconds": train_seconds,
-            "sps": walker.env_steps / max(train_seconds, 1e-9),
-        }
-    )
-    if isinstance(agent, DCEOAgent):
-        loop.metrics["options_started"] = agent.options_started
-    write_figures(run, cfg, agent, walker, eval_walker, cfg.method)
+        loop.metrics.update(so_far())
+        loop.metrics.update(
+            {
+                "eval": evaluation,
+                "final_success_rate": evaluation["success_rate"],
+                "final_mean_return": evaluation["mean_return"],
+                "updates": agent.updates,
+                "train_seconds": train_seconds,
+                "sps": walker.env_steps / max(train_seconds, 1e-9),
+            }
+        )
+        if isinstance(agent, DCEOAgent):
+            loop.metrics["options_started"] = agent.options_started
+        loop.stage = "figures"  # a signal here too leaves metrics.json saying "interrupted"
+        write_figures(run, cfg, agent, walker, eval_walker, cfg.method)
     loop.write(status="complete", wall_seconds=time.time() - run.started)
     return loop.metrics
 

@@ -108,11 +108,21 @@ class PlannedAgent:
         return out
 
     def state_dict(self) -> State:
+        """The model, the rewards and the plan in use: a plan is kept until the model has grown
+        by ``REPLAN_GROWTH``, so a resumed run must act on the same, possibly older, plan."""
         n = self.model.n_states
-        return {"model": self.model.state_dict(), "reward": self.reward[:n].copy()}
+        state = {"model": self.model.state_dict(), "reward": self.reward[:n].copy()}
+        if self.q is not None and self._planned_for is not None:
+            state["plan"] = {"q": self.q.copy(), "planned_for": list(self._planned_for)}
+        return state
 
     def load_state_dict(self, state: State) -> None:
         self.model.load_state_dict(state["model"])
         self.reward = np.asarray(state["reward"], np.float64).reshape(-1, self.n_actions)
         self.rewarded = int((self.reward != 0).sum())
         self.q, self._planned_for = None, None
+        if "plan" in state:
+            plan = state["plan"]
+            self.q = np.asarray(plan["q"], np.float64).reshape(-1, self.n_actions)
+            a, b, c, d = (int(v) for v in plan["planned_for"])
+            self._planned_for = (a, b, c, d)
