@@ -79,6 +79,16 @@ GRID_TARGETS = {
 }
 
 
+# each doorkey16_grid_front records file: (LaSH's discovery, the baselines' total budget)
+GRID_FRONT = {
+    "doorkey16_grid_deep.csv": ("3 levels, 1× steps", "total of 3 levels, 1×"),
+    "doorkey16_grid_total.csv": ("3 levels, 1× steps", "total of 3 levels, 1×"),
+    "doorkey16_grid_front.csv": ("1 level, 0.25× steps", "total of 1 level, 0.25×"),
+    "doorkey16_grid_front_consistent.csv": ("1 level, 0.25× steps, agent.operator=consistent", ""),
+    "doorkey16_grid_front01.csv": ("1 level, 0.1× steps", "total of 1 level, 0.1×"),
+}
+
+
 def _lash_variant(name: str, row: dict[str, str], deep: str) -> str:
     """A LaSH row's discovery: the deep path's records files (named ``<deep>*.csv``: later
     seeds may come in their own file), or the defaults' tables."""
@@ -106,6 +116,20 @@ TABLES: dict[str, Spec] = {
     "doorkey16_grid_deep": Spec(
         ("doorkey16_grid_lash.csv", "doorkey16_grid_deep.csv", "doorkey16_grid_total.csv"),
         variant=lambda name, row: _lash_variant(name, row, "doorkey16_grid_deep"),
+    ),
+    # the deep path's discovery budget from the grid: 3 levels at 1x against 1 level at 0.25x
+    # (and its solve with the consistent operator) and 0.1x, each beside the baselines given
+    # its total
+    "doorkey16_grid_front": Spec(
+        (
+            "doorkey16_grid_deep.csv",
+            "doorkey16_grid_total.csv",
+            "doorkey16_grid_front.csv",
+            "doorkey16_grid_front_consistent.csv",
+            "doorkey16_grid_front01.csv",
+        ),
+        keep=lambda row: int(row["seed"]) < 5,
+        variant=lambda name, row: GRID_FRONT[name][row["method"] != "lash"],
     ),
     # the task critic's target on the same DAGs: the default Bellman target against the
     # consistent operator, clipped targets and a shorter discount (agent.*), beside DQN
