@@ -245,8 +245,9 @@ def test_the_planned_task_agent_walks_uniformly_until_a_reward_then_follows_its_
 
 
 def test_the_planned_task_agent_resumes_on_the_plan_it_was_acting_on():
-    """A plan is kept until the model grows by REPLAN_GROWTH: a checkpoint carries it, so a
-    resumed run acts as the uninterrupted one would, not on a fresh plan."""
+    """A plan is kept until the model grows by REPLAN_GROWTH: a checkpoint carries it (and the
+    model's count of changed outcomes, part of the plan's key), so a resumed run acts as the
+    uninterrupted one would, not on a fresh plan."""
     chain = [np.array([i, 0], np.float32) for i in range(61)]
 
     def outcome(obs: np.ndarray, reward: float = 0.0) -> Outcome:
@@ -258,6 +259,9 @@ def test_the_planned_task_agent_resumes_on_the_plan_it_was_acting_on():
         agent.observe(chain[i], 0, outcome(chain[i + 1]), 0)
     agent.observe(chain[59], 0, outcome(chain[60], 1.0), 0)
     assert agent.greedy(chain[0], 0.0) == 0
+    agent.observe(chain[30], 1, outcome(chain[31]), 0)
+    agent.observe(chain[30], 1, outcome(chain[32]), 0)  # a changed outcome (an aliased view)
+    assert agent.greedy(chain[0], 0.0) == 0 and agent.model.changes == 1  # planned again
     agent.observe(chain[0], 1, outcome(chain[58]), 0)  # a shortcut, one pair more: no replan
     assert agent.greedy(chain[0], 0.0) == 0
     fresh = PlannedAgent(V2, 2, 0.9, LinearSchedule(0.0, 0.0, 1), np.random.default_rng(0))

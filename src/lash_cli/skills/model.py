@@ -171,6 +171,7 @@ class OutcomeModel:
             "terminal": self._terminal[:s],
             "level": self.level,
             "exploring": self.exploring,
+            "changes": self.changes,
         }
 
     def load_state_dict(self, state: State) -> None:
@@ -186,7 +187,8 @@ class OutcomeModel:
         self.index = {state_key(o): i for i, o in enumerate(self._obs)}
         self.pairs = int((self._next >= 0).sum())
         self.explored_pairs = int(self._explored.sum())
-        self.changes = 0  # a cache key only: no plan or view survives a load
+        # a plan's cache key: the task's planned policy keeps its plan across a resume
+        self.changes = int(state.get("changes", 0))
         self._view = None
 
 
