@@ -197,7 +197,14 @@ def digest(folder: Path) -> str:
     return h.hexdigest()
 
 
-def test_bad_task_input_is_one_line_and_overwrites_nothing(run_lash, tmp_path, dag):
+def test_bad_task_input_is_one_line_and_overwrites_nothing(
+    run_lash, tmp_path, dag, capsys, monkeypatch
+):
+    """Each case through ``main`` in this process (the executable's entry point, without a new
+    interpreter per case); the first and the last two through the executable itself."""
+    from lash_cli.cli import main
+
+    monkeypatch.chdir(tmp_path)
     before = digest(dag.parent)
     cases = [
         ([f"dag={tmp_path / 'missing'}"], "does not exist"),
@@ -222,11 +229,17 @@ def test_bad_task_input_is_one_line_and_overwrites_nothing(run_lash, tmp_path, d
             "agent.replay='sorted' is unknown: allowed prioritized, uniform",
         ),
     ]
+    out = run_lash("solve", *TINY_TASK, *cases[0][0])
+    assert (
+        out.returncode == 2
+        and out.stderr.strip()
+        == f"lash solve: DAG folder {tmp_path / 'missing'} does not exist or is not a folder"
+    )
     for overrides, message in cases:
-        out = run_lash("solve", *TINY_TASK, *overrides)
-        assert out.returncode == 2, (overrides, out.stderr)
-        lines = out.stderr.strip().splitlines()
-        assert len(lines) == 1 and message in lines[0], (overrides, out.stderr)
+        capsys.readouterr()
+        assert main(["solve", *TINY_TASK, *overrides]) == 2, overrides
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1 and message in lines[0], (overrides, lines)
     out = run_lash("baseline", "baseline=ppo", *TINY_TASK)
     assert out.returncode == 2 and "baseline=ppo is unknown" in out.stderr
     out = run_lash("solve", "baseline=dqn", *TINY_TASK)
