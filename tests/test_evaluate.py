@@ -212,7 +212,10 @@ def paired_runs(root: Path) -> None:
                 discovery={"purpose": purpose},
                 success=step is not None,
                 first_success_step=step,
-                first_success_step_total=step,
+                # the Laplacian's DAG cost 100 discovery steps, the random purposes' none
+                first_success_step_total=None
+                if step is None
+                else step + 100 * (purpose == "laplacian"),
                 final_success_rate=final,
             )
     write_run(root, "dqn", env={**ENV, "layout_seed": 1}, seed=1)
@@ -233,12 +236,19 @@ def test_paired_rows_compare_run_by_run_over_shared_layouts_and_seeds(tmp_path):
     # random is sooner where the Laplacian never succeeded, later in two pairs, tied in one
     assert (rand["sooner"], rand["later"], rand["tied"]) == (1, 2, 1)
     assert rand["sign_p"] == pytest.approx(stats.binomtest(1, 3, 0.5).pvalue)
+    # with the discovery steps counted, random's runs are sooner in every pair
+    assert (rand["total_sooner"], rand["total_later"], rand["total_tied"]) == (4, 0, 0)
+    assert rand["total_sign_p"] == pytest.approx(stats.binomtest(4, 4, 0.5).pvalue)
     assert (rand["final_higher"], rand["final_lower"], rand["final_tied"]) == (1, 2, 1)
     assert rand["final_difference"] == pytest.approx((-0.5 + 0 + 1.0 - 0.5) / 4)
     dqn = rows["DQN"]  # DQN never succeeds: later where LaSH does, tied where it does not
     assert (dqn["pairs"], dqn["sooner"], dqn["later"], dqn["tied"]) == (2, 0, 1, 1)
+    assert (dqn["total_sooner"], dqn["total_later"], dqn["total_tied"]) == (0, 1, 1)
     md = to_markdown(list(rows.values()))
-    assert "| LaSH 3-level, random purposes | LaSH 3-level | 4 | 1 / 2 / 1 |" in md
+    assert (
+        "| LaSH 3-level, random purposes | LaSH 3-level | 4 | 1 / 2 / 1 | 1.000 "
+        "| 4 / 0 / 0, 0.125 |" in md
+    )
     # per layout: each layout's table pairs by seed only
     separate = compare(runs, "LaSH 3-level")
     assert sorted((r["env"], r["row"], r["pairs"]) for r in separate) == [

@@ -20,6 +20,7 @@ HEADERS = (
     "pairs",
     "first success sooner / later / tied",
     "sign test p",
+    "with discovery: sooner / later / tied, p",
     "final success higher / lower / tied",
     "final success difference",
 )
@@ -34,6 +35,15 @@ def row_label(method: str, values: Sequence[Any], group_by: Sequence[str]) -> st
 def _first(m: dict[str, Any]) -> float:
     """A run's first success step; a run that never succeeded comes after every one that did."""
     return float(m["first_success_step"]) if m["success"] else math.inf
+
+
+def _first_total(m: dict[str, Any]) -> float:
+    """The same with the run's discovery steps counted (a DAG's, for LaSH): the comparison at
+    equal total steps, where a baseline was given those steps too."""
+    if not m["success"]:
+        return math.inf
+    total = m.get("first_success_step_total")
+    return float(total if total is not None else m["first_success_step"])
 
 
 def _count(pairs: list[tuple[float, float]]) -> tuple[int, int, int]:
@@ -95,6 +105,7 @@ def compare(
             shared = sorted(set(rows[label]) & set(base), key=repr)
             pairs = [(rows[label][k], base[k]) for k in shared]
             sooner, later, tied = _count([(_first(a), _first(b)) for a, b in pairs])
+            total = _count([(_first_total(a), _first_total(b)) for a, b in pairs])
             finals = [(a["final_success_rate"], b["final_success_rate"]) for a, b in pairs]
             lower, higher, even = _count(finals)
             final = [a - b for a, b in finals]
@@ -108,6 +119,10 @@ def compare(
                     "later": later,
                     "tied": tied,
                     "sign_p": _sign_test(sooner, later),
+                    "total_sooner": total[0],
+                    "total_later": total[1],
+                    "total_tied": total[2],
+                    "total_sign_p": _sign_test(total[0], total[1]),
                     "final_higher": higher,
                     "final_lower": lower,
                     "final_tied": even,
@@ -131,6 +146,7 @@ def display_rows(rows: Sequence[dict[str, Any]]) -> list[list[str]]:
             str(r["pairs"]),
             f"{r['sooner']} / {r['later']} / {r['tied']}",
             p(r["sign_p"]),
+            f"{r['total_sooner']} / {r['total_later']} / {r['total_tied']}, {p(r['total_sign_p'])}",
             f"{r['final_higher']} / {r['final_lower']} / {r['final_tied']}",
             pp(r["final_difference"]),
         ]
