@@ -128,8 +128,8 @@ TABLES: dict[str, Spec] = {
             "doorkey16_grid_front_consistent.csv",
             "doorkey16_grid_front01.csv",
         ),
-        keep=lambda row: int(row["seed"]) < 5,
         variant=lambda name, row: GRID_FRONT[name][row["method"] != "lash"],
+        paired="LaSH 1-level (variant=1 level, 0.25× steps)",
     ),
     # the task critic's target on the same DAGs: the default Bellman target against the
     # consistent operator, clipped targets and a shorter discount (agent.*), beside DQN
