@@ -40,10 +40,7 @@ def _first(m: dict[str, Any]) -> float:
 def _first_total(m: dict[str, Any]) -> float:
     """The same with the run's discovery steps counted (a DAG's, for LaSH): the comparison at
     equal total steps, where a baseline was given those steps too."""
-    if not m["success"]:
-        return math.inf
-    total = m.get("first_success_step_total")
-    return float(total if total is not None else m["first_success_step"])
+    return float(m["first_success_step_total"]) if m["success"] else math.inf
 
 
 def _count(pairs: list[tuple[float, float]]) -> tuple[int, int, int]:
