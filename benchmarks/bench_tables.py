@@ -264,6 +264,7 @@ EGOCENTRIC_LEARNERS = {
     ),
     "timed, explorer=random (the uniform walk over the DAG)": "doorkey16_egocentric_random",
     "planned (the default), tables keyed by the view": "doorkey16_egocentric_planned",
+    "timed, reward per decision, one level at 0.25× steps": "doorkey16_egocentric_front",
 }
 """Discover runs on doorkey16_egocentric: the deep path (explorer=latent unless named), and the
 defaults, whose tables are keyed by the view."""
@@ -271,6 +272,7 @@ defaults, whose tables are keyed by the view."""
 
 GRID_LEARNERS = {
     "doorkey16_grid: timed, the run's experience, 1 per decision": "doorkey16_grid_timed",
+    "doorkey16_grid: as above, one level at 0.25× steps": "doorkey16_grid_front",
     "keycorridor_s3r3: timed, the run's experience, 1 per decision": "keycorridor_s3r3_timed",
     "multiroom_n4s5: timed, the run's experience, 1 per decision": "multiroom_n4s5_timed",
 }

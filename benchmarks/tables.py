@@ -366,6 +366,15 @@ TABLES: dict[str, Spec] = {
             else ""
         ),
     ),
+    # the grid front's discovery budget through the egocentric view: one level at 0.25× steps
+    # beside the random walk over its DAG and the baselines given its total
+    "doorkey16_egocentric_front": Spec(
+        ("doorkey16_egocentric_front.csv",),
+        variant=lambda name, row: GRID_FRONT["doorkey16_grid_front.csv"][
+            not row["method"].startswith("lash")
+        ],
+        paired="LaSH 1-level (variant=1 level, 0.25× steps)",
+    ),
     "doorkey16_hierarchy_layouts": Spec(
         ("doorkey16_hierarchy_layouts.csv", "doorkey16_lash_defaults.csv", "doorkey16_layouts.csv"),
         keep=lambda row: int(row["seed"]) < 2 and row["method"] == "lash" and row["levels"] == "3",
