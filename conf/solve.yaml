@@ -5,6 +5,7 @@ defaults:
   - agent: dqn
   - quality: default
   - train: default
+  - explorer@solve.latent: latent  # the cells of solve.explore=latent
   - hydra: lash
   - _self_
   - experiment: null       # a benchmark preset: doorkey8, doorkey16_short, doorkey16_goal
@@ -23,7 +24,7 @@ solve:
   actions: augmented       # augmented: primitives ∪ skills | options: skills only | primitives
   mode: dqn                # dqn: learn the task | random_walk: uniform over the action set
   levels: null             # use the skills of levels 1..levels only; null = all
-  explore: epsilon         # the ε-share of decisions: epsilon: uniform over the action set (the paper) | frontier: baseline=frontier's explorer over the primitives, planning on this run's outcomes (exact observations as keys)
+  explore: epsilon         # the ε-share of decisions: epsilon: uniform over the action set (the paper) | frontier: baseline=frontier's explorer over the primitives, planning on this run's outcomes (exact observations as keys) | latent: the same frontier over cells of the DAG's Laplacian embedding (no state key: views, pixels; solve.latent.* as explorer=latent's)
 
 hydra:
   help:

@@ -128,9 +128,10 @@ def test_solve_augmented_and_random_walk(run_lash, tmp_path, dag):
 
 def test_solve_explore_frontier_directs_the_epsilon_share_of_decisions(run_lash, tmp_path, dag):
     """With ε = 1 throughout every decision is exploratory, so no network choice enters: the
-    frontier explorer over the primitives opens the door sooner than the uniform choice."""
-    first = {}
-    for explore in ("epsilon", "frontier"):
+    frontier explorer over the primitives opens the door sooner than the uniform choice. The
+    latent frontier plans over cells of the DAG's embedding once they are calibrated."""
+    first, ran = {}, {}
+    for explore in ("epsilon", "frontier", "latent"):
         m = task_run(
             run_lash,
             tmp_path,
@@ -140,17 +141,22 @@ def test_solve_explore_frontier_directs_the_epsilon_share_of_decisions(run_lash,
             "train.epsilon_end=1.0",
             "solve.actions=primitives",
             f"solve.explore={explore}",
+            "solve.latent.calibrate=50",
         )
         assert m["explore"] == explore
-        first[explore] = m["first_success_step"] or m["budget"] + 1
+        first[explore], ran[explore] = m["first_success_step"] or m["budget"] + 1, m
     assert first["frontier"] < first["epsilon"], first
-    runs = f"runs=[{tmp_path / 'epsilon'},{tmp_path / 'frontier'}]"
+    assert "latent_cells" not in ran["frontier"]
+    cells = ran["latent"]["latent_cells"]
+    assert cells["cells"] > 1 and cells["pairs"] > cells["cells"], cells
+    runs = f"runs=[{tmp_path / 'epsilon'},{tmp_path / 'frontier'},{tmp_path / 'latent'}]"
     out = run_lash("evaluate", runs, "figures=false", "resamples=200", "hydra.run.dir=ev")
     assert out.returncode == 0, out.stderr
     rows = json.loads((tmp_path / "ev" / "results.json").read_text())["rows"]
     assert {r["method"] for r in rows} == {
         "LaSH 2-level (primitives)",
         "LaSH 2-level (primitives), frontier task exploration",
+        "LaSH 2-level (primitives), latent task exploration",
     }
 
 
@@ -220,6 +226,10 @@ def test_bad_task_input_is_one_line_and_overwrites_nothing(
         (
             [f"dag={dag}", "solve.actions=options", "solve.explore=frontier"],
             "solve.actions=options leaves out: use solve.actions=augmented or primitives",
+        ),
+        (
+            [f"dag={dag}", "solve.explore=latent", "solve.latent.dims=40"],
+            "solve.latent.dims=40 is invalid: the DAG's encoder has",
         ),
         ([f"dag={dag}", "budget=-5"], "budget=-5 is invalid"),
         ([f"dag={dag}", "budget=abc"], "budget='abc' is invalid: must be an integer"),

@@ -23,11 +23,14 @@ from lash_cli.skills.explore import (
     DirectedAgent,
     FrontierExplorer,
     GreedyExplorer,
+    LatentCells,
     LatentExplorer,
     NoveltyExplorer,
     RandomExplorer,
     coverage,
+    dag_cells,
     explore,
+    untrained_encoder,
 )
 from lash_cli.skills.model import OutcomeModel
 from lash_cli.skills.planned_task import PlannedAgent
@@ -333,9 +336,9 @@ def test_latent_explorer_calibrates_each_embedding_then_plans_over_its_cells():
     n0 = primitives.n_nodes
     first = [np.array(v, np.float32) for v in ([0, 0], [3, 1], [1, 4], [5, 5])]
     picks = {latent.select(o, primitives, np.random.default_rng(i)) for i, o in enumerate(first)}
-    assert len(picks) > 1 and latent.width is not None  # uniform while calibrating
-    assert latent.levels == 0 and latent.encoder is not None  # level 1: an untrained encoder
-    cells = {tuple(latent.cell_of(o)) for o in first}
+    assert len(picks) > 1 and latent.cells.width is not None  # uniform while calibrating
+    assert latent.levels == 0 and latent.cells.encoder is not None  # level 1: an untrained encoder
+    cells = {tuple(latent.cells.of(o)) for o in first}
     assert len(cells) > 1  # random smooth features tell these observations apart
     assert {
         latent.select(first[0], primitives, np.random.default_rng(i)) for i in range(60)
@@ -344,9 +347,12 @@ def test_latent_explorer_calibrates_each_embedding_then_plans_over_its_cells():
     n = dag.n_nodes
     for i, xy in enumerate(([0, 0], [2, 2], [0, 2], [2, 0])):  # calibration: std 1 each way
         latent.select(np.array(xy, np.float32), dag, np.random.default_rng(i))
-    assert latent.encoder is dag.levels[-1].encoder and latent.width.tolist() == [0.5, 0.5]
+    assert latent.cells.encoder is dag.levels[-1].encoder and latent.cells.width.tolist() == [
+        0.5,
+        0.5,
+    ]
     a1, a2, b = (np.array(v, np.float32) for v in ([0.1, 0.0], [0.4, 0.2], [3.0, 0.0]))
-    assert latent.cell_of(a1).tolist() == latent.cell_of(a2).tolist() == [0, 0]
+    assert latent.cells.of(a1).tolist() == latent.cells.of(a2).tolist() == [0, 0]
     latent.record(a1, 0, b, 1, 0.0, False)  # a1 and a2 share a cell, so they share outcomes
     assert {latent.select(a2, dag, np.random.default_rng(i)) for i in range(60)} == set(range(1, n))
     for node in range(1, n):
@@ -354,11 +360,11 @@ def test_latent_explorer_calibrates_each_embedding_then_plans_over_its_cells():
     assert {latent.select(a1, dag, np.random.default_rng(i)) for i in range(20)} == {0}  # to b
     run_model.exploring = False  # skill learning: not heard
     latent.record(b, 0, a1, 1, 0.0, False)
-    assert latent.model.get(latent.cell_of(b), explored=True) is not None  # reached, ...
-    assert latent.model.tables(n, explored=True)[0][latent.model.get(latent.cell_of(b))][0] < 0
+    assert latent.model.get(latent.cells.of(b), explored=True) is not None  # reached, ...
+    assert latent.model.tables(n, explored=True)[0][latent.model.get(latent.cells.of(b))][0] < 0
     two = small_dag(levels=2)  # a new level: a new embedding, calibrated afresh
     latent.select(a1, two, np.random.default_rng(0))
-    assert latent.levels == 2 and latent.width is None and latent.model.pairs == 0
+    assert latent.levels == 2 and latent.cells.width is None and latent.model.pairs == 0
 
 
 @pytest.mark.parametrize("obs", ["grid", "egocentric", "pixels"])
@@ -376,8 +382,67 @@ def test_latent_explorer_runs_unchanged_from_every_observation(obs):
     latent = LatentExplorer(model, dims=2, cell=0.25, first_cell=0.0625, calibrate=20)
     walker = Walker(env, dag, max_node_steps=50, on_decision=chain(model.record, latent.record))
     explore(walker, latent, 600, np.random.default_rng(0))
-    assert latent.width is not None and (latent.width > 0).all()
+    assert latent.cells.width is not None and (latent.cells.width > 0).all()
     assert latent.model.explored_pairs > 10 and latent.model.spec.shape == (2,)
+
+
+def test_the_directed_agent_over_latent_cells_calibrates_explores_by_cell_and_resumes():
+    """solve.explore=latent: the ε-share is uniform over the primitives while the cells
+    calibrate (nothing recorded), then the frontier over (cell, primitive) pairs, so that
+    observations in one cell share what was tried. A restored agent acts as the saved one."""
+    dag = positions_dag()
+    train = TrainConfig.of("default", epsilon_start=1.0, epsilon_end=1.0)
+
+    def agent(seed: int) -> DirectedAgent:
+        rng = np.random.default_rng(seed)
+        torch.manual_seed(0)
+        dqn = DQNAgent(V2, dag.n_nodes, DQNConfig.of("dqn", hidden=[8]), train, 100, 0, rng)
+        cells = dag_cells(dag, dims=2, cell=0.5, first_cell=0.5, calibrate=4, seed=0)
+        return DirectedAgent(dqn, V2, 3, task_schedule(train, 100), rng, cells=cells)
+
+    a1, a2, b = (np.array(v, np.float32) for v in ([0.1, 0.0], [0.4, 0.2], [3.0, 0.0]))
+
+    def to(obs: np.ndarray) -> Outcome:
+        return Outcome(obs=obs, state=(), steps=1, reward=0.0, terminated=False, ended=False)
+
+    d = agent(0)
+    assert d.cells is not None
+    for i, xy in enumerate(([0, 0], [2, 2], [0, 2], [2, 0])):  # calibration: std 1 each way
+        obs = np.array(xy, np.float32)
+        assert d.act(obs, 0) in (0, 1, 2)
+        if i < 3:
+            d.observe(obs, 0, to(b), 0)
+    assert d.model.pairs == 0 and d.cells.width is not None
+    assert d.cells.width.tolist() == [0.5, 0.5] and d.model.spec.shape == (2,)
+    d.observe(a1, 0, to(b), 0)
+    d.observe(a1, 1, to(b), 0)
+    assert {d.act(a2, 0) for _ in range(30)} == {2}  # a2 is in a1's cell: 2 is untried there
+    resumed = agent(1)
+    resumed.load_state_dict(d.state_dict())
+    assert resumed.cells is not None and resumed.cells.width is not None
+    assert resumed.cells.width.tolist() == [0.5, 0.5]
+    assert {resumed.act(a2, 0) for _ in range(30)} == {2}
+    fresh = agent(1)  # without the model of cells, every primitive is untried
+    assert len({fresh.act(a2, 0) for _ in range(60)}) > 1
+
+
+def test_untrained_latent_cells_are_restored_to_the_same_centre_and_widths():
+    """Before a DAG level, cells are an untrained encoder's, its input centred on the
+    calibration sample: a checkpoint's sample gives a fresh encoder the same cells."""
+    cfg = EnvConfig.of("minigrid", id="MiniGrid-DoorKey-5x5-v0", obs="grid", max_steps=50)
+    env = make_env(cfg, reward_free=True, seed=0)
+    obs, rng = [env.reset(seed=0)[0]], np.random.default_rng(0)
+    for _ in range(40):
+        obs.append(env.step(int(rng.integers(3)))[0])
+    cells = LatentCells(untrained_encoder(env.obs_spec, 2, 0), 2, 0.0625, 20, trained=False)
+    assert [cells.calibrating(o) for o in obs[:20]] == [True] * 20
+    assert not cells.calibrating(obs[20])
+    copy = LatentCells(untrained_encoder(env.obs_spec, 2, 0), 2, 0.0625, 20, trained=False)
+    copy.load_state_dict(cells.state_dict())
+    assert copy.width is not None and cells.width is not None
+    np.testing.assert_array_equal(copy.width, cells.width)
+    assert [copy.of(o).tolist() for o in obs] == [cells.of(o).tolist() for o in obs]
+    assert len({tuple(cells.of(o)) for o in obs}) > 1
 
 
 def test_an_outcome_that_changes_under_aliasing_makes_the_frontier_replan():

@@ -22,6 +22,7 @@ from lash_cli.agents.rnd import RND
 from lash_cli.agents.task import DQNAgent, RandomAgent, TaskAgent, task_schedule
 from lash_cli.config.task import TaskRunConfig
 from lash_cli.core.decisions import Outcome
+from lash_cli.core.errors import ConfigError
 from lash_cli.core.state import RandomState, Stateful
 from lash_cli.envs import (
     StateGraph,
@@ -34,7 +35,7 @@ from lash_cli.report.figures import WorldMap, grid_figure, save_figure, visits_a
 from lash_cli.runs import Run, RunLoop, atomic_write_text, flatten_config
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
-from lash_cli.skills.explore import DirectedAgent, ExplorerAgent
+from lash_cli.skills.explore import DirectedAgent, ExplorerAgent, LatentCells, dag_cells
 from lash_cli.skills.locate import discovery_of
 from lash_cli.skills.model import OutcomeModel
 from lash_cli.skills.planned_task import PlannedAgent
@@ -108,10 +109,26 @@ def directed(
     model: OutcomeModel | None = None,
 ) -> TaskAgent:
     """``agent``, with its ε-share of decisions the frontier explorer's where
-    ``solve.explore=frontier`` (on ``model``, the agent's own, where it keeps one)."""
-    if cfg.explore != "frontier":
+    ``solve.explore=frontier`` (on ``model``, the agent's own, where it keeps one), or the
+    frontier's over cells of the DAG's embedding where ``solve.explore=latent``."""
+    if cfg.explore == "epsilon":
         return agent
-    return DirectedAgent(agent, dag.spec, dag.n_primitives, schedule, rng, model)
+    cells = None
+    if cfg.explore == "latent":
+        cells = latent_cells(cfg, dag)
+    return DirectedAgent(agent, dag.spec, dag.n_primitives, schedule, rng, model, cells)
+
+
+def latent_cells(cfg: TaskRunConfig, dag: SkillDAG) -> LatentCells:
+    """``solve.latent``'s cells of the DAG's newest encoder, checked against it."""
+    lat = cfg.latent
+    assert lat is not None and lat.dims and lat.cell and lat.first_cell and lat.calibrate
+    if dag.n_levels and lat.dims > dag.levels[-1].encoder.d - 1:
+        raise ConfigError(
+            f"solve.latent.dims={lat.dims} is invalid: the DAG's encoder has "
+            f"{dag.levels[-1].encoder.d - 1} eigenvectors after the constant one"
+        )
+    return dag_cells(dag, lat.dims, lat.cell, lat.first_cell, lat.calibrate, cfg.seed)
 
 
 def evaluate_policy(
@@ -244,6 +261,8 @@ def run_task(cfg: TaskRunConfig, run: Run, config: Mapping[str, Any]) -> dict[st
         )
         if isinstance(agent, DCEOAgent):
             loop.metrics["options_started"] = agent.options_started
+        if isinstance(agent, DirectedAgent) and agent.cells is not None:
+            loop.metrics["latent_cells"] = agent.cells_seen()
         loop.stage = "figures"  # a signal here too leaves metrics.json saying "interrupted"
         write_figures(run, cfg, agent, walker, eval_walker, cfg.method)
     loop.write(status="complete", wall_seconds=time.time() - run.started)

@@ -12,12 +12,13 @@ from typing import Annotated, Any
 from lash_cli.config import Section, at_least, device_name, one_of
 from lash_cli.config.agent import DQNConfig, TrainConfig
 from lash_cli.config.baseline import BaselineConfig, DCEOConfig, RNDConfig
+from lash_cli.config.discover import ExplorerConfig
 from lash_cli.config.env import EnvConfig, QualityConfig, check_torso
 from lash_cli.core.errors import ConfigError
 
 ACTION_SETS = ("augmented", "options", "primitives")
 MODES = ("dqn", "planned", "random_walk")
-TASK_EXPLORERS = ("epsilon", "frontier")
+TASK_EXPLORERS = ("epsilon", "frontier", "latent")
 
 
 @dataclass(frozen=True)
@@ -26,6 +27,7 @@ class SolveConfig(Section):
     mode: Annotated[str, one_of(*MODES)]
     levels: Annotated[int | None, at_least(1)]
     explore: Annotated[str, one_of(*TASK_EXPLORERS)]
+    latent: ExplorerConfig  # the cells of solve.explore=latent (conf/explorer/latent.yaml)
 
     def check(self, prefix: str) -> None:
         if self.explore != "epsilon" and self.mode == "random_walk":
@@ -33,11 +35,16 @@ class SolveConfig(Section):
                 f"{prefix}.explore={self.explore} directs the ε-share of a learner's decisions; "
                 f"{prefix}.mode=random_walk has none: leave {prefix}.explore=epsilon"
             )
-        if self.explore == "frontier" and self.actions == "options":
+        if self.explore != "epsilon" and self.actions == "options":
             raise ConfigError(
-                f"{prefix}.explore=frontier explores with the primitives, which "
+                f"{prefix}.explore={self.explore} explores with the primitives, which "
                 f"{prefix}.actions=options leaves out: use {prefix}.actions=augmented or "
                 "primitives, or leave solve.explore=epsilon"
+            )
+        if self.latent.name != "latent":
+            raise ConfigError(
+                f"{prefix}.latent is explorer={self.latent.name}: it holds the latent "
+                f"explorer's cells (explorer@{prefix}.latent=latent)"
             )
 
 
@@ -98,6 +105,8 @@ class TaskRunConfig:
     actions: str = "primitives"
     mode: str = "dqn"
     explore: str = "epsilon"
+    latent: ExplorerConfig | None = None
+    """The cells of ``solve.explore=latent``."""
     dag_spec: str | None = None
     runs_root: Path = Path("outputs")
     dag: Path | None = None
@@ -132,6 +141,7 @@ class TaskRunConfig:
             mode=s.solve.mode,
             actions=s.solve.actions,
             explore=s.solve.explore,
+            latent=s.solve.latent,
             dag_spec=s.dag,
             runs_root=Path(s.runs_root),
             dag_levels=s.solve.levels,

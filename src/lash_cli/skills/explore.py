@@ -111,22 +111,99 @@ class FrontierExplorer:
         return int(rng.choice(np.flatnonzero(row >= row.max() - 1e-12)))
 
 
-class LatentExplorer:
-    """The frontier explorer over cells of a learned embedding, for observations that identify
-    no state (aliased views) or that a table would key badly (pixels, changing layouts). A
-    decision point is the cell ``floor(f(s) / width)`` of eigenvectors 2..``dims``+1 of the
-    newest DAG level's Laplacian encoder, ``width`` being ``cell`` standard deviations of each
-    over the first ``calibrate`` decisions after that level arrived (those are uniform). Before
-    the DAG has a level, f is an untrained encoder (random smooth features of the observation,
-    centred on the calibration observations), cut ``first_cell`` standard deviations wide, so
-    level 1 explores by the same rule. Its own outcome model holds cells: states in one cell
-    share their outcomes (the last seen). It starts afresh with each level's embedding, so a
-    discover checkpoint (written between levels) needs none of its state. It hears
-    exploration's decisions only (while ``run_model.exploring``)."""
+class LatentCells:
+    """Decision points without an exact state key: the cell ``floor(f(s) / width)`` of
+    eigenvectors 2..``dims``+1 of a Laplacian ``encoder``, ``width`` being ``cell`` standard
+    deviations of each over the first ``calibrate`` observations shown to :meth:`calibrating`.
+    ``trained=False``: an untrained encoder (random smooth features of the observation), whose
+    input is first centred on those observations. The calibration observations are the whole
+    state: a checkpoint carries them and a restore calibrates again, to the same widths."""
 
     MEMO = 100_000  # cells remembered per observation hash before the memo is cleared
 
-    RANDOM_HIDDEN = (64, 64)  # the untrained encoder of level 1
+    def __init__(
+        self, encoder: Encoder, dims: int, cell: float, calibrate: int, trained: bool = True
+    ) -> None:
+        self.encoder, self.dims, self.cell, self.calibrate = encoder, dims, cell, calibrate
+        self.trained = trained
+        self.spec = ObsSpec((dims,), "int64")  # what a cell is, for an outcome model of cells
+        self.sample: list[np.ndarray] = []
+        self.width: np.ndarray | None = None
+        self._memo: dict[int, np.ndarray] = {}  # a function of the observation: only a cache
+
+    def _embed(self, obs: np.ndarray) -> np.ndarray:
+        return self.encoder.embed(obs)[:, 1 : 1 + self.dims].astype(np.float64)
+
+    def calibrating(self, obs: np.ndarray) -> bool:
+        """True while the widths are unset, taking ``obs`` into the calibration sample."""
+        if self.width is not None:
+            return False
+        self.sample.append(np.array(obs))
+        if len(self.sample) >= self.calibrate:
+            self._calibrate()
+        return True
+
+    def _calibrate(self) -> None:
+        obs = np.stack(self.sample)
+        if not self.trained:  # the untrained encoder's input centre (grids, frames)
+            with torch.no_grad():
+                self.encoder.train()
+                self.encoder(device.tensor(obs))
+                self.encoder.eval()
+        std = np.std(self._embed(obs), axis=0)
+        self.width = self.cell * np.maximum(std, 1e-6)
+
+    def of(self, obs: np.ndarray) -> np.ndarray:
+        """The cell of ``obs`` (once calibrated)."""
+        assert self.width is not None
+        h = hash(obs.tobytes())
+        c = self._memo.get(h)
+        if c is None:
+            if len(self._memo) >= self.MEMO:
+                self._memo.clear()
+            c = self._memo[h] = np.floor(self._embed(obs[None])[0] / self.width).astype(np.int64)
+        return c
+
+    def state_dict(self) -> State:
+        return {"sample": np.stack(self.sample) if self.sample else self.encoder.spec.zeros(0)}
+
+    def load_state_dict(self, state: State) -> None:
+        self.sample, self.width, self._memo = list(state["sample"]), None, {}
+        if len(self.sample) >= self.calibrate:
+            self._calibrate()
+
+
+LATENT_HIDDEN = (64, 64)  # the untrained encoder's layers
+
+
+def untrained_encoder(spec: ObsSpec, dims: int, seed: int) -> Encoder:
+    """Random smooth features of the observation, for cells before the DAG has a level: an
+    encoder of ``LATENT_HIDDEN`` at its initialisation under ``seed``."""
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        return Encoder(spec, dims + 1, LATENT_HIDDEN).eval()
+
+
+def dag_cells(
+    dag: SkillDAG, dims: int, cell: float, first_cell: float, calibrate: int, seed: int
+) -> LatentCells:
+    """Cells of the newest DAG level's encoder, ``cell`` wide; with no level yet, of an
+    untrained encoder, ``first_cell`` wide."""
+    if dag.n_levels:
+        return LatentCells(dag.levels[-1].encoder, dims, cell, calibrate)
+    encoder = untrained_encoder(dag.spec, dims, seed)
+    return LatentCells(encoder, dims, first_cell, calibrate, trained=False)
+
+
+class LatentExplorer:
+    """The frontier explorer over :class:`LatentCells` of the newest DAG level's encoder, for
+    observations that identify no state (aliased views) or that a table would key badly
+    (pixels, changing layouts). Before the DAG has a level, the cells are an untrained
+    encoder's, so level 1 explores by the same rule; the first ``calibrate`` decisions with
+    each embedding are uniform and set its widths. Its own outcome model holds cells: states in
+    one cell share their outcomes (the last seen). It starts afresh with each level's
+    embedding, so a discover checkpoint (written between levels) needs none of its state. It
+    hears exploration's decisions only (while ``run_model.exploring``)."""
 
     def __init__(
         self,
@@ -140,68 +217,32 @@ class LatentExplorer:
         self.run_model, self.dims, self.calibrate, self.seed = run_model, dims, calibrate, seed
         self.cell, self.first_cell = cell, first_cell
         self.levels = -1  # the DAG level whose encoder makes the cells (0: the untrained one)
-        self.encoder: Encoder | None = None
-        self._fresh()
-
-    def _fresh(self) -> None:
-        self.model = OutcomeModel(ObsSpec((self.dims,), "int64"))
-        self.frontier = FrontierExplorer(self.model)
-        self.sample: list[np.ndarray] = []  # calibration observations
-        self.width: np.ndarray | None = None
-        self._memo: dict[int, np.ndarray] = {}  # a function of the observation: only a cache
-
-    def _embed(self, obs: np.ndarray) -> np.ndarray:
-        assert self.encoder is not None
-        return self.encoder.embed(obs)[:, 1 : 1 + self.dims].astype(np.float64)
+        self.cells: LatentCells | None = None
+        self.model = OutcomeModel(ObsSpec((dims,), "int64"))
 
     def _adopt(self, dag: SkillDAG) -> None:
-        """The newest level's encoder, or (no level yet) an untrained one of ``RANDOM_HIDDEN``."""
         self.levels = dag.n_levels
-        self._fresh()
-        if self.levels:
-            self.encoder = dag.levels[-1].encoder
-            return
-        with torch.random.fork_rng(devices=[]):
-            torch.manual_seed(self.seed)
-            self.encoder = Encoder(dag.spec, self.dims + 1, self.RANDOM_HIDDEN).eval()
-
-    def _calibrate(self) -> None:
-        obs = np.stack(self.sample)
-        assert self.encoder is not None
-        if not self.levels:  # the untrained encoder's input centre (grids, frames)
-            with torch.no_grad():
-                self.encoder.train()
-                self.encoder(device.tensor(obs))
-                self.encoder.eval()
-        std = np.std(self._embed(obs), axis=0)
-        self.width = (self.cell if self.levels else self.first_cell) * np.maximum(std, 1e-6)
-
-    def cell_of(self, obs: np.ndarray) -> np.ndarray:
-        assert self.width is not None
-        h = hash(obs.tobytes())
-        c = self._memo.get(h)
-        if c is None:
-            if len(self._memo) >= self.MEMO:
-                self._memo.clear()
-            c = self._memo[h] = np.floor(self._embed(obs[None])[0] / self.width).astype(np.int64)
-        return c
+        self.cells = dag_cells(
+            dag, self.dims, self.cell, self.first_cell, self.calibrate, self.seed
+        )
+        self.model = OutcomeModel(self.cells.spec)
+        self.frontier = FrontierExplorer(self.model)
 
     def select(self, obs: np.ndarray, dag: SkillDAG, rng: np.random.Generator) -> int:
         if dag.n_levels != self.levels:
             self._adopt(dag)
-        if self.width is None:
-            self.sample.append(np.array(obs))
-            if len(self.sample) >= self.calibrate:
-                self._calibrate()
+        assert self.cells is not None
+        if self.cells.calibrating(obs):
             return int(rng.integers(dag.n_nodes))
-        return self.frontier.select(self.cell_of(obs), dag, rng)
+        return self.frontier.select(self.cells.of(obs), dag, rng)
 
     def record(
         self, obs: np.ndarray, node: int, next_obs: np.ndarray, steps: int, r: float, t: bool
     ) -> None:
         """A decision hook, chained after the run model's."""
-        if self.width is not None and self.run_model.exploring:
-            self.model.record(self.cell_of(obs), node, self.cell_of(next_obs), steps, r, t)
+        cells = self.cells
+        if cells is not None and cells.width is not None and self.run_model.exploring:
+            self.model.record(cells.of(obs), node, cells.of(next_obs), steps, r, t)
 
 
 class ExplorerAgent:
@@ -238,12 +279,15 @@ class ExplorerAgent:
 
 class DirectedAgent:
     """A task agent whose ε-share of decisions is chosen by the frontier explorer over the
-    primitives instead of uniformly over the action set (``solve.explore=frontier``); the
-    greedy decisions, the learning and the evaluation are ``agent``'s. The explorer is the one
-    of ``baseline=frontier``, planning on a model of this run's own outcomes keyed by the exact
-    observation; ``agent`` learns from its steps off-policy. (The primitives come first in
-    the action sets it accepts, augmented and primitives; over the whole set the frontier
-    spends its steps trying every skill from every state.)"""
+    primitives instead of uniformly over the action set; the greedy decisions, the learning and
+    the evaluation are ``agent``'s, which learns from every step off-policy.
+    ``solve.explore=frontier``: the explorer of ``baseline=frontier``, planning on a model of
+    this run's own outcomes keyed by the exact observation. ``solve.explore=latent`` (``cells``
+    given): the same frontier over :class:`LatentCells` of the DAG's embedding, for views and
+    frames that a table would alias or key badly; its ε-decisions are uniform until the cells
+    are calibrated. (The primitives come first in the action sets it accepts, augmented and
+    primitives; over the whole set the frontier spends its steps trying every skill from every
+    state.)"""
 
     def __init__(
         self,
@@ -253,13 +297,19 @@ class DirectedAgent:
         epsilon: LinearSchedule,
         rng: np.random.Generator,
         model: OutcomeModel | None = None,
+        cells: LatentCells | None = None,
     ) -> None:
         """``model``: the agent's own outcome model, fed by its ``observe`` (the planned
-        agent's), read here rather than recorded twice; None: a model of its own."""
+        agent's), read here rather than recorded twice; None: a model of its own (of cells,
+        with ``cells``)."""
         self.agent, self.n_primitives, self.epsilon, self.rng = agent, n_primitives, epsilon, rng
         self.n_actions = agent.n_actions
-        self.owns_model = model is None
-        self.model = OutcomeModel(spec) if model is None else model
+        self.cells = cells
+        self.owns_model = model is None or cells is not None
+        if self.owns_model:
+            model = OutcomeModel(spec if cells is None else cells.spec)
+        assert model is not None
+        self.model = model
         self.explorer = FrontierExplorer(self.model)
 
     @property
@@ -267,15 +317,32 @@ class DirectedAgent:
         return self.agent.updates
 
     def act(self, obs: np.ndarray, step: int) -> int:
-        if self.rng.random() < self.epsilon(step):
+        if self.rng.random() >= self.epsilon(step):
+            return self.agent.greedy(obs, 0.0)
+        if self.cells is None:
             return self.explorer.choose(obs, self.n_primitives, self.rng)
-        return self.agent.greedy(obs, 0.0)
+        if self.cells.calibrating(obs):
+            return int(self.rng.integers(self.n_primitives))
+        return self.explorer.choose(self.cells.of(obs), self.n_primitives, self.rng)
 
     def greedy(self, obs: np.ndarray, epsilon: float) -> int:
         return self.agent.greedy(obs, epsilon)
 
+    def cells_seen(self) -> dict[str, int]:
+        """How coarse the latent cells were: cells reached, (cell, action) pairs run, and
+        outcomes replaced by another (the aliasing a cell hides)."""
+        return {
+            "cells": self.model.n_states,
+            "pairs": self.model.pairs,
+            "changes": self.model.changes,
+        }
+
     def observe(self, obs: np.ndarray, action: int, out: Outcome, step: int) -> None:
-        if self.owns_model:
+        if self.cells is not None:
+            if self.cells.width is not None:
+                c, c2 = self.cells.of(obs), self.cells.of(out.obs)
+                self.model.record(c, action, c2, out.steps, out.reward, out.terminated)
+        elif self.owns_model:
             self.model.record(obs, action, out.obs, out.steps, out.reward, out.terminated)
         self.agent.observe(obs, action, out, step)
 
@@ -284,10 +351,14 @@ class DirectedAgent:
 
     def state_dict(self) -> State:
         state = {"agent": self.agent.state_dict()}
+        if self.cells is not None:
+            state["cells"] = self.cells.state_dict()
         return {**state, "model": self.model.state_dict()} if self.owns_model else state
 
     def load_state_dict(self, state: State) -> None:
         self.agent.load_state_dict(state["agent"])
+        if self.cells is not None:
+            self.cells.load_state_dict(state["cells"])
         if self.owns_model:
             self.model.load_state_dict(state["model"])
         self.explorer = FrontierExplorer(self.model)
