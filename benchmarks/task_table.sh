@@ -10,7 +10,8 @@
 # the remaining time at the mean run time so far.
 # Usage: benchmarks/task_table.sh            then: python benchmarks/task_table.py
 # Subsets: ENVS="doorkey16_short" METHODS="lash lash_l1 lash_random_walk" SEEDS="0 1 2"
-# (on the same DAGs: lash_frontier solve.explore=frontier, lash_latent solve.explore=latent,
+# (on the same DAGs: lash_frontier solve.explore=frontier, lash_latent solve.explore=latent
+# (lash_latent_primitives the same over the primitives alone, discovery still counted),
 # lash_planned solve.mode=planned, lash_planned_frontier both; baseline frontier_planned is the
 # last without skills)
 # A baseline name with _total (dqn_total, ...) runs it at LaSH's total env steps: the budget plus
@@ -71,6 +72,7 @@ jobs() {
         wanted lash && echo "$ROOT/$exp$at/lash/seed$s solve experiment=$exp$lay seed=$s $dag"
         wanted lash_frontier && echo "$ROOT/$exp$at/lash_frontier/seed$s solve experiment=$exp$lay seed=$s $dag solve.explore=frontier"
         wanted lash_latent && echo "$ROOT/$exp$at/lash_latent/seed$s solve experiment=$exp$lay seed=$s $dag solve.explore=latent"
+        wanted lash_latent_primitives && echo "$ROOT/$exp$at/lash_latent_primitives/seed$s solve experiment=$exp$lay seed=$s $dag solve.explore=latent solve.actions=primitives"
         wanted lash_planned && echo "$ROOT/$exp$at/lash_planned/seed$s solve experiment=$exp$lay seed=$s $dag solve.mode=planned"
         wanted lash_planned_frontier && echo "$ROOT/$exp$at/lash_planned_frontier/seed$s solve experiment=$exp$lay seed=$s $dag solve.mode=planned solve.explore=frontier"
         wanted lash_l1 && echo "$ROOT/$exp$at/lash_l1/seed$s solve experiment=$exp$lay seed=$s $dag solve.levels=1"
