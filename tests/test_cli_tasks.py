@@ -228,6 +228,10 @@ def test_bad_task_input_is_one_line_and_overwrites_nothing(
             "solve.actions=options leaves out: use solve.actions=augmented or primitives",
         ),
         (
+            [f"dag={dag}", "solve.latent.name=random"],
+            "solve.latent.name=random is invalid: must be latent",
+        ),
+        (
             [f"dag={dag}", "solve.explore=latent", "solve.latent.dims=40"],
             "solve.latent.dims=40 is invalid: the DAG's encoder has",
         ),

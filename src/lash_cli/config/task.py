@@ -43,8 +43,8 @@ class SolveConfig(Section):
             )
         if self.latent.name != "latent":
             raise ConfigError(
-                f"{prefix}.latent is explorer={self.latent.name}: it holds the latent "
-                f"explorer's cells (explorer@{prefix}.latent=latent)"
+                f"{prefix}.latent.name={self.latent.name} is invalid: must be latent "
+                f"({prefix}.latent holds the cells of {prefix}.explore=latent)"
             )
 
 
