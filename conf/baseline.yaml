@@ -4,7 +4,7 @@ defaults:
   - agent: dqn
   - quality: default
   - train: default
-  - baseline: dqn          # dqn | rnd | dceo | random
+  - baseline: dqn          # dqn | rnd | dceo | random | frontier | frontier_planned | latent
   - hydra: lash
   - _self_
   - experiment: null       # a benchmark preset: doorkey8, doorkey16_short, doorkey16_goal

@@ -146,10 +146,16 @@ def test_solve_explore_frontier_directs_the_epsilon_share_of_decisions(run_lash,
         assert m["explore"] == explore
         first[explore], ran[explore] = m["first_success_step"] or m["budget"] + 1, m
     assert first["frontier"] < first["epsilon"], first
+    control = task_run(  # without a DAG: an untrained encoder's cells
+        run_lash, tmp_path, "control", "baseline", "baseline=latent",
+        "train.epsilon_end=1.0", "baseline.latent.calibrate=50",
+    )  # fmt: skip
+    assert control["explore"] == "latent" and control["levels"] == 0
     assert "latent_cells" not in ran["frontier"]
-    cells = ran["latent"]["latent_cells"]
-    assert cells["cells"] > 1 and cells["pairs"] > cells["cells"], cells
-    runs = f"runs=[{tmp_path / 'epsilon'},{tmp_path / 'frontier'},{tmp_path / 'latent'}]"
+    for m in (ran["latent"], control):
+        cells = m["latent_cells"]
+        assert cells["cells"] > 1 and cells["pairs"] > cells["cells"], cells
+    runs = f"runs=[{','.join(str(tmp_path / n) for n in [*ran, 'control'])}]"
     out = run_lash("evaluate", runs, "figures=false", "resamples=200", "hydra.run.dir=ev")
     assert out.returncode == 0, out.stderr
     rows = json.loads((tmp_path / "ev" / "results.json").read_text())["rows"]
@@ -157,6 +163,7 @@ def test_solve_explore_frontier_directs_the_epsilon_share_of_decisions(run_lash,
         "LaSH 2-level (primitives)",
         "LaSH 2-level (primitives), frontier task exploration",
         "LaSH 2-level (primitives), latent task exploration",
+        "DQN, latent task exploration (untrained cells)",
     }
 
 

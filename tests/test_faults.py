@@ -201,6 +201,7 @@ def test_resume_names_a_key_newer_than_the_checkpoint(tmp_path):
         ("rnd", ["baseline.hidden=[32]"]),
         ("dceo", ["baseline.laplacian.hidden=[32]", "baseline.laplacian.batch_size=32"]),
         ("frontier_planned", []),  # the planned agent's model and rewards, the frontier on it
+        ("latent", ["baseline.latent.calibrate=50"]),  # the cells' sample and their model
     ],
 )
 def test_interrupted_and_resumed_task_equals_an_uninterrupted_run(

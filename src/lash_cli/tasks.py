@@ -120,7 +120,8 @@ def directed(
 
 
 def latent_cells(cfg: TaskRunConfig, dag: SkillDAG) -> LatentCells:
-    """``solve.latent``'s cells of the DAG's newest encoder, checked against it."""
+    """The cells of ``solve.latent`` (``baseline.latent``): the DAG's newest encoder's,
+    checked against it, or an untrained encoder's where the DAG has no level (a baseline's)."""
     lat = cfg.latent
     assert lat is not None and lat.dims and lat.cell and lat.first_cell and lat.calibrate
     if dag.n_levels and lat.dims > dag.levels[-1].encoder.d - 1:

@@ -1,4 +1,4 @@
-"""The ``baseline`` group: dqn, rnd, dceo, random, frontier, frontier_planned
+"""The ``baseline`` group: dqn, rnd, dceo, random, frontier, frontier_planned, latent
 (conf/baseline/*.yaml)."""
 
 from __future__ import annotations
@@ -8,10 +8,11 @@ from dataclasses import dataclass
 from typing import Annotated, Any
 
 from lash_cli.config import Section, at_least, positive, unit, widths
+from lash_cli.config.discover import ExplorerConfig
 from lash_cli.config.laplacian import LaplacianConfig
 from lash_cli.core.errors import ConfigError
 
-BASELINES = ("dqn", "rnd", "dceo", "random", "frontier", "frontier_planned")
+BASELINES = ("dqn", "rnd", "dceo", "random", "frontier", "frontier_planned", "latent")
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,7 @@ class BaselineConfig(Section):
     name: str
     rnd: RNDConfig | None = None
     dceo: DCEOConfig | None = None
+    latent: ExplorerConfig | None = None  # baseline=latent's cells (conf/explorer/latent.yaml)
 
     @classmethod
     def parse(cls, m: Mapping[str, Any], prefix: str = "baseline") -> BaselineConfig:
@@ -54,6 +56,18 @@ class BaselineConfig(Section):
             return cls(name, rnd=RNDConfig.parse(settings, prefix))
         if name == "dceo":
             return cls(name, dceo=DCEOConfig.parse(settings, prefix))
+        if name == "latent":
+            if set(settings) != {"latent"}:
+                raise ConfigError(
+                    f"baseline latent takes only its cells, {prefix}.latent, got {sorted(settings)}"
+                )
+            latent = ExplorerConfig.parse(settings["latent"], f"{prefix}.latent")
+            if latent.name != "latent":
+                raise ConfigError(
+                    f"{prefix}.latent.name={latent.name} is invalid: must be latent "
+                    f"({prefix}.latent holds the cells of baseline=latent)"
+                )
+            return cls(name, latent=latent)
         if settings:
             raise ConfigError(f"baseline {name} takes no settings, got {sorted(settings)}")
         return cls(name)

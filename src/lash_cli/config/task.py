@@ -126,10 +126,12 @@ class TaskRunConfig:
             b = BaselineCommand.parse(m)
             kind = b.baseline
             planned = kind.name == "frontier_planned"  # solve.mode=planned, explore=frontier
+            explore = "frontier" if planned else "latent" if kind.latent else "epsilon"
             return cls(
                 method=kind.name,
                 mode="planned" if planned else "dqn",
-                explore="frontier" if planned else "epsilon",
+                explore=explore,
+                latent=kind.latent,
                 rnd=kind.rnd,
                 dceo=kind.dceo,
                 equal_total_spec=b.equal_total,

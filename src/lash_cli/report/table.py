@@ -22,6 +22,7 @@ METHOD_ORDER = (
     "lash_random_walk",
     "frontier",
     "frontier_planned",
+    "latent",
     "dceo",
     "rnd",
     "dqn",
@@ -34,6 +35,7 @@ BASELINE_NAMES = {
     "random": "Primitives (random walk)",
     "frontier": "Frontier explorer (primitives)",
     "frontier_planned": "Frontier explorer + planned policy (primitives)",
+    "latent": "DQN, latent task exploration (untrained cells)",
 }
 COLUMNS = (
     "env",
