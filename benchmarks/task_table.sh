@@ -12,8 +12,8 @@
 # Subsets: ENVS="doorkey16_short" METHODS="lash lash_l1 lash_random_walk" SEEDS="0 1 2"
 # (on the same DAGs: lash_frontier solve.explore=frontier, lash_latent solve.explore=latent
 # (lash_latent_primitives the same over the primitives alone, discovery still counted),
-# lash_planned solve.mode=planned, lash_planned_frontier both; baseline frontier_planned is the
-# last without skills)
+# lash_planned solve.mode=planned, lash_planned_frontier both; baselines frontier_planned and
+# latent are the last two without skills)
 # A baseline name with _total (dqn_total, ...) runs it at LaSH's total env steps: the budget plus
 # the discovery steps of the same seed's DAG (equal_total=). TOTALS=<records.csv> takes those
 # steps from the committed records of the same seed's LaSH run instead (its pretrain_env_steps,
@@ -77,7 +77,7 @@ jobs() {
         wanted lash_planned_frontier && echo "$ROOT/$exp$at/lash_planned_frontier/seed$s solve experiment=$exp$lay seed=$s $dag solve.mode=planned solve.explore=frontier"
         wanted lash_l1 && echo "$ROOT/$exp$at/lash_l1/seed$s solve experiment=$exp$lay seed=$s $dag solve.levels=1"
         wanted lash_random_walk && echo "$ROOT/$exp$at/lash_random_walk/seed$s solve experiment=$exp$lay seed=$s $dag solve.mode=random_walk"
-        for b in random frontier frontier_planned dqn rnd dceo; do
+        for b in random frontier frontier_planned latent dqn rnd dceo; do
           wanted $b && echo "$ROOT/$exp$at/$b/seed$s baseline experiment=$exp$lay seed=$s baseline=$b"
           if wanted ${b}_total; then
             total=$(total_of "$env$at" "$exp$at" "$s") || exit 1
