@@ -98,6 +98,11 @@ def _lash_variant(name: str, row: dict[str, str], deep: str) -> str:
     return deep_path if name.startswith(deep) else "defaults (tables)"
 
 
+def _front_variant(name: str, row: dict[str, str]) -> str:
+    """The one-level 0.25× front's budget: LaSH's discovery, or the baselines' total."""
+    return GRID_FRONT["doorkey16_grid_front.csv"][not row["method"].startswith("lash")]
+
+
 def _keycorridor_variant(name: str, row: dict[str, str]) -> str:
     """KeyCorridor's DQN rows: the first records (their CPU not recorded), or the rerun with
     the processor it names; LaSH's rows by discovery."""
@@ -370,10 +375,18 @@ TABLES: dict[str, Spec] = {
     # beside the random walk over its DAG and the baselines given its total
     "doorkey16_egocentric_front": Spec(
         ("doorkey16_egocentric_front.csv",),
-        variant=lambda name, row: GRID_FRONT["doorkey16_grid_front.csv"][
-            not row["method"].startswith("lash")
-        ],
+        keep=lambda row: row["explore"] == "epsilon",
+        variant=_front_variant,
         paired="LaSH 1-level (variant=1 level, 0.25× steps)",
+    ),
+    # the same DAGs with the task's ε-share directed (solve.explore=latent, =frontier) and the
+    # controls without skills (over the primitives) or without DAG and Laplacian
+    # (baseline=latent), every row against the latent ε-share's
+    "doorkey16_egocentric_directed": Spec(
+        ("doorkey16_egocentric_front.csv",),
+        keep=lambda row: row["method"] != "lash_random_walk",
+        variant=_front_variant,
+        paired="LaSH 1-level, latent task exploration (variant=1 level, 0.25× steps)",
     ),
     "doorkey16_hierarchy_layouts": Spec(
         ("doorkey16_hierarchy_layouts.csv", "doorkey16_lash_defaults.csv", "doorkey16_layouts.csv"),
