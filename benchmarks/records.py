@@ -36,6 +36,7 @@ FIELDS = (
     "equal_total_steps",  # a baseline at equal total steps: the DAG's discovery steps it got
     *DISCOVERY_FIELDS,  # a solve run: how its DAG was discovered (the ablations' labels)
     *TASK_FIELDS,
+    "latent_cells",  # the latent ε-share's cells reached (solve.explore=latent, baseline=latent)
     "wall_seconds",  # what the run cost (docs/cluster.md), on whatever else shared the cores
     "episodes",  # training episodes, and how many of them succeeded
     "successful_episodes",
@@ -57,6 +58,7 @@ def record(path: Path, root: Path) -> dict | None:
         "equal_total_steps": total["discovery_env_steps"] if total else None,
         **{k: found.get(k) for k in DISCOVERY_FIELDS},
         **{k: m.get(k) for k in TASK_FIELDS},
+        "latent_cells": (m.get("latent_cells") or {}).get("cells"),
         "wall_seconds": round(m["wall_seconds"], 1) if "wall_seconds" in m else None,
         "episodes": m.get("episodes"),
         "successful_episodes": m.get("successful_episodes"),
