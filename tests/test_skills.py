@@ -17,20 +17,18 @@ from lash_cli.core.errors import ConfigError
 from lash_cli.core.networks import Encoder, QNetwork
 from lash_cli.core.spaces import ObsSpec
 from lash_cli.envs import enumerate_states, make_env
+from lash_cli.skills.cells import LatentCells, dag_cells, untrained_encoder
 from lash_cli.skills.dag import Level, Skill, SkillDAG
 from lash_cli.skills.execute import Walker
 from lash_cli.skills.explore import (
     DirectedAgent,
     FrontierExplorer,
     GreedyExplorer,
-    LatentCells,
     LatentExplorer,
     NoveltyExplorer,
     RandomExplorer,
     coverage,
-    dag_cells,
     explore,
-    untrained_encoder,
 )
 from lash_cli.skills.model import OutcomeModel
 from lash_cli.skills.planned_task import PlannedAgent

@@ -33,9 +33,10 @@ from lash_cli.envs import (
 )
 from lash_cli.report.figures import WorldMap, grid_figure, save_figure, visits_array
 from lash_cli.runs import Run, RunLoop, atomic_write_text, flatten_config
+from lash_cli.skills.cells import LatentCells, dag_cells
 from lash_cli.skills.dag import SkillDAG
 from lash_cli.skills.execute import Walker
-from lash_cli.skills.explore import DirectedAgent, ExplorerAgent, LatentCells, dag_cells
+from lash_cli.skills.explore import DirectedAgent, ExplorerAgent
 from lash_cli.skills.locate import discovery_of
 from lash_cli.skills.model import OutcomeModel
 from lash_cli.skills.planned_task import PlannedAgent
