@@ -79,13 +79,15 @@ GRID_TARGETS = {
 }
 
 
-# each doorkey16_grid_front records file: (LaSH's discovery, the baselines' total budget)
-GRID_FRONT = {
+# each discovery-budget front's records file: (LaSH's discovery and what its solve varied, the
+# baselines' total budget)
+FRONT_FILES = {
     "doorkey16_grid_deep.csv": ("3 levels, 1× steps", "total of 3 levels, 1×"),
     "doorkey16_grid_total.csv": ("3 levels, 1× steps", "total of 3 levels, 1×"),
     "doorkey16_grid_front.csv": ("1 level, 0.25× steps", "total of 1 level, 0.25×"),
     "doorkey16_grid_front_consistent.csv": ("1 level, 0.25× steps, agent.operator=consistent", ""),
     "doorkey16_grid_front01.csv": ("1 level, 0.1× steps", "total of 1 level, 0.1×"),
+    "doorkey16_egocentric_front.csv": ("1 level, 0.25× steps", "total of 1 level, 0.25×"),
 }
 
 
@@ -99,8 +101,13 @@ def _lash_variant(name: str, row: dict[str, str], deep: str) -> str:
 
 
 def _front_variant(name: str, row: dict[str, str]) -> str:
-    """The one-level 0.25× front's budget: LaSH's discovery, or the baselines' total."""
-    return GRID_FRONT["doorkey16_grid_front.csv"][not row["method"].startswith("lash")]
+    """A front's budget: LaSH's discovery (any ``lash*`` method), or the baselines' total."""
+    return FRONT_FILES[name][not row["method"].startswith("lash")]
+
+
+def _uniform(row: dict[str, str]) -> bool:
+    """The task's ε-share uniform (``solve.explore=epsilon``; records from before it had one)."""
+    return row.get("explore", "epsilon") == "epsilon"
 
 
 def _keycorridor_variant(name: str, row: dict[str, str]) -> str:
@@ -133,8 +140,16 @@ TABLES: dict[str, Spec] = {
             "doorkey16_grid_front_consistent.csv",
             "doorkey16_grid_front01.csv",
         ),
-        variant=lambda name, row: GRID_FRONT[name][row["method"] != "lash"],
+        keep=_uniform,
+        variant=_front_variant,
         paired="LaSH 1-level (variant=1 level, 0.25× steps)",
+    ),
+    # the same DAGs with the task's ε-share directed (solve.explore=latent) and its control
+    # without DAG and Laplacian (baseline=latent), every row against the latent ε-share's
+    "doorkey16_grid_directed": Spec(
+        ("doorkey16_grid_front.csv",),
+        variant=_front_variant,
+        paired="LaSH 1-level, latent task exploration (variant=1 level, 0.25× steps)",
     ),
     # the task critic's target on the same DAGs: the default Bellman target against the
     # consistent operator, clipped targets and a shorter discount (agent.*), beside DQN
@@ -375,7 +390,7 @@ TABLES: dict[str, Spec] = {
     # beside the random walk over its DAG and the baselines given its total
     "doorkey16_egocentric_front": Spec(
         ("doorkey16_egocentric_front.csv",),
-        keep=lambda row: row["explore"] == "epsilon",
+        keep=_uniform,
         variant=_front_variant,
         paired="LaSH 1-level (variant=1 level, 0.25× steps)",
     ),
