@@ -88,6 +88,7 @@ FRONT_FILES = {
     "doorkey16_grid_front_consistent.csv": ("1 level, 0.25× steps, agent.operator=consistent", ""),
     "doorkey16_grid_front01.csv": ("1 level, 0.1× steps", "total of 1 level, 0.1×"),
     "doorkey16_egocentric_front.csv": ("1 level, 0.25× steps", "total of 1 level, 0.25×"),
+    "doorkey16_egocentric_front_width.csv": ("1 level, 0.25× steps, solve.latent.cell=0.0625", ""),
 }
 
 
@@ -398,7 +399,7 @@ TABLES: dict[str, Spec] = {
     # controls without skills (over the primitives) or without DAG and Laplacian
     # (baseline=latent), every row against the latent ε-share's
     "doorkey16_egocentric_directed": Spec(
-        ("doorkey16_egocentric_front.csv",),
+        ("doorkey16_egocentric_front.csv", "doorkey16_egocentric_front_width.csv"),
         keep=lambda row: row["method"] != "lash_random_walk",
         variant=_front_variant,
         paired="LaSH 1-level, latent task exploration (variant=1 level, 0.25× steps)",
