@@ -18,7 +18,7 @@ from pathlib import Path
 ENV_FIELDS = ("id", "obs", "size", "layout_seed", "max_steps", "task", "layout_range")
 RUN_FIELDS = ("command", "method", "levels", "actions", "seed", "budget")
 DISCOVERY_FIELDS = ("purpose", "hierarchy", "learner", "reward_unit", "explorer")
-TASK_FIELDS = ("mode", "explore")  # solve.mode and solve.explore (absent before they existed)
+TASK_FIELDS = ("mode", "explore", "uniform_share")  # solve.* (absent before they existed)
 RESULT_FIELDS = (
     "success",
     "first_success_step",

@@ -11,7 +11,8 @@
 # Usage: benchmarks/task_table.sh            then: python benchmarks/task_table.py
 # Subsets: ENVS="doorkey16_short" METHODS="lash lash_l1 lash_random_walk" SEEDS="0 1 2"
 # (on the same DAGs: lash_frontier solve.explore=frontier, lash_latent solve.explore=latent
-# (lash_latent_primitives the same over the primitives alone, discovery still counted),
+# (lash_latent_primitives the same over the primitives alone, discovery still counted;
+# lash_latent_mixed with half its ε-decisions uniform over the whole set, solve.uniform_share=0.5),
 # lash_planned solve.mode=planned, lash_planned_frontier both; baselines frontier_planned and
 # latent are the last two without skills)
 # A baseline name with _total (dqn_total, ...) runs it at LaSH's total env steps: the budget plus
@@ -72,6 +73,7 @@ jobs() {
         wanted lash && echo "$ROOT/$exp$at/lash/seed$s solve experiment=$exp$lay seed=$s $dag"
         wanted lash_frontier && echo "$ROOT/$exp$at/lash_frontier/seed$s solve experiment=$exp$lay seed=$s $dag solve.explore=frontier"
         wanted lash_latent && echo "$ROOT/$exp$at/lash_latent/seed$s solve experiment=$exp$lay seed=$s $dag solve.explore=latent"
+        wanted lash_latent_mixed && echo "$ROOT/$exp$at/lash_latent_mixed/seed$s solve experiment=$exp$lay seed=$s $dag solve.explore=latent solve.uniform_share=0.5"
         wanted lash_latent_primitives && echo "$ROOT/$exp$at/lash_latent_primitives/seed$s solve experiment=$exp$lay seed=$s $dag solve.explore=latent solve.actions=primitives"
         wanted lash_planned && echo "$ROOT/$exp$at/lash_planned/seed$s solve experiment=$exp$lay seed=$s $dag solve.mode=planned"
         wanted lash_planned_frontier && echo "$ROOT/$exp$at/lash_planned_frontier/seed$s solve experiment=$exp$lay seed=$s $dag solve.mode=planned solve.explore=frontier"

@@ -25,6 +25,7 @@ solve:
   mode: dqn                # dqn: learn the task | random_walk: uniform over the action set
   levels: null             # use the skills of levels 1..levels only; null = all
   explore: epsilon         # the ε-share of decisions: epsilon: uniform over the action set (the paper) | frontier: baseline=frontier's explorer over the primitives, planning on this run's outcomes (exact observations as keys) | latent: the same frontier over cells of the DAG's Laplacian embedding (no state key: views, pixels; solve.latent.* as explorer=latent's)
+  uniform_share: 0.0       # with solve.explore=frontier or latent: the share of its ε-decisions drawn uniformly over the whole action set instead, skills included (the rest the frontier's, over the primitives)
 
 hydra:
   help:

@@ -129,22 +129,29 @@ def test_solve_augmented_and_random_walk(run_lash, tmp_path, dag):
 def test_solve_explore_frontier_directs_the_epsilon_share_of_decisions(run_lash, tmp_path, dag):
     """With ε = 1 throughout every decision is exploratory, so no network choice enters: the
     frontier explorer over the primitives opens the door sooner than the uniform choice. The
-    latent frontier plans over cells of the DAG's embedding once they are calibrated."""
+    latent frontier plans over cells of the DAG's embedding once they are calibrated;
+    ``solve.uniform_share`` leaves a share of the frontier's decisions uniform."""
     first, ran = {}, {}
-    for explore in ("epsilon", "frontier", "latent"):
+    for name, explore, share in (
+        ("epsilon", "epsilon", 0.0),
+        ("frontier", "frontier", 0.0),
+        ("latent", "latent", 0.0),
+        ("mixed", "frontier", 0.5),
+    ):
         m = task_run(
             run_lash,
             tmp_path,
-            explore,
+            name,
             "solve",
             f"dag={dag}",
             "train.epsilon_end=1.0",
             "solve.actions=primitives",
             f"solve.explore={explore}",
+            f"solve.uniform_share={share}",
             "solve.latent.calibrate=50",
         )
-        assert m["explore"] == explore
-        first[explore], ran[explore] = m["first_success_step"] or m["budget"] + 1, m
+        assert m["explore"] == explore and m["uniform_share"] == share
+        first[name], ran[name] = m["first_success_step"] or m["budget"] + 1, m
     assert first["frontier"] < first["epsilon"], first
     control = task_run(  # without a DAG: an untrained encoder's cells
         run_lash, tmp_path, "control", "baseline", "baseline=latent",
@@ -163,6 +170,7 @@ def test_solve_explore_frontier_directs_the_epsilon_share_of_decisions(run_lash,
         "LaSH 2-level (primitives)",
         "LaSH 2-level (primitives), frontier task exploration",
         "LaSH 2-level (primitives), latent task exploration",
+        "LaSH 2-level (primitives), frontier task exploration (50% uniform)",
         "DQN, latent task exploration (untrained cells)",
     }
 
@@ -233,6 +241,14 @@ def test_bad_task_input_is_one_line_and_overwrites_nothing(
         (
             [f"dag={dag}", "solve.actions=options", "solve.explore=frontier"],
             "solve.actions=options leaves out: use solve.actions=augmented or primitives",
+        ),
+        (
+            [f"dag={dag}", "solve.uniform_share=0.5"],
+            "solve.explore=epsilon is uniform already: set solve.explore=frontier or latent",
+        ),
+        (
+            [f"dag={dag}", "solve.explore=latent", "solve.uniform_share=1.5"],
+            "solve.uniform_share=1.5 is invalid",
         ),
         (
             [f"dag={dag}", "solve.latent.name=random"],

@@ -201,16 +201,17 @@ def test_frontier_explorer_plans_its_way_to_the_nearest_untried_node():
 
 def test_the_directed_agent_explores_by_the_frontier_over_primitives_else_acts_greedily():
     """solve.explore=frontier: the ε-share of decisions is the frontier explorer's, among the
-    primitives (the first ``n_primitives`` actions); the rest are the learner's greedy ones."""
+    primitives (the first ``n_primitives`` actions); the rest are the learner's greedy ones.
+    With ``uniform_share`` that share of the ε-decisions is uniform over the whole action set."""
     agent_cfg = DQNConfig.of("dqn", hidden=[8])
     a, b = (np.array(v, np.float32) for v in ([0, 0], [1, 0]))
 
-    def directed(epsilon: float, seed: int) -> DirectedAgent:
+    def directed(epsilon: float, seed: int, uniform_share: float = 0.0) -> DirectedAgent:
         train = TrainConfig.of("default", epsilon_start=epsilon, epsilon_end=epsilon)
         rng = np.random.default_rng(seed)
         torch.manual_seed(0)
         dqn = DQNAgent(V2, 10, agent_cfg, train, 100, 0, rng)
-        return DirectedAgent(dqn, V2, 3, task_schedule(train, 100), rng)
+        return DirectedAgent(dqn, V2, 3, task_schedule(train, 100), rng, None, None, uniform_share)
 
     explorers = [directed(1.0, i) for i in range(30)]
     assert {d.act(a, 0) for d in explorers} == {0, 1, 2}
@@ -218,6 +219,12 @@ def test_the_directed_agent_explores_by_the_frontier_over_primitives_else_acts_g
         for node in (0, 1):
             d.model.add(a, node, b, 1)
     assert {d.act(a, 0) for d in explorers} == {2}
+    # solve.uniform_share: that share of the ε-decisions is uniform over all 10 actions
+    mixed = directed(1.0, 0, uniform_share=0.5)
+    for node in (0, 1):
+        mixed.model.add(a, node, b, 1)
+    picks = [mixed.act(a, 0) for _ in range(2000)]
+    assert set(picks) == set(range(10)) and 0.5 < np.mean([p == 2 for p in picks]) < 0.6
     greedy = directed(0.0, 0)
     best = int(greedy.agent.learner.critic.q_values(b[None])[0, 0].argmax())
     assert {greedy.act(b, 0) for _ in range(10)} == {best}

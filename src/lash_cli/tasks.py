@@ -111,13 +111,16 @@ def directed(
 ) -> TaskAgent:
     """``agent``, with its ε-share of decisions the frontier explorer's where
     ``solve.explore=frontier`` (on ``model``, the agent's own, where it keeps one), or the
-    frontier's over cells of the DAG's embedding where ``solve.explore=latent``."""
+    frontier's over cells of the DAG's embedding where ``solve.explore=latent``; either with
+    ``solve.uniform_share`` of those decisions uniform over the whole action set."""
     if cfg.explore == "epsilon":
         return agent
     cells = None
     if cfg.explore == "latent":
         cells = latent_cells(cfg, dag)
-    return DirectedAgent(agent, dag.spec, dag.n_primitives, schedule, rng, model, cells)
+    return DirectedAgent(
+        agent, dag.spec, dag.n_primitives, schedule, rng, model, cells, cfg.uniform_share
+    )
 
 
 def latent_cells(cfg: TaskRunConfig, dag: SkillDAG) -> LatentCells:
@@ -192,6 +195,7 @@ def first_metrics(
         "actions": cfg.actions,
         "mode": cfg.mode,
         "explore": cfg.explore,
+        "uniform_share": cfg.uniform_share,
         "n_actions": len(actions),
         "action_names": [dag.node_name(a) for a in actions],
         "dag": str(cfg.dag) if cfg.dag is not None else None,

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
-from lash_cli.config import Section, at_least, device_name, one_of
+from lash_cli.config import Section, at_least, device_name, one_of, unit
 from lash_cli.config.agent import DQNConfig, TrainConfig
 from lash_cli.config.baseline import BaselineConfig, DCEOConfig, RNDConfig
 from lash_cli.config.discover import ExplorerConfig
@@ -27,9 +27,16 @@ class SolveConfig(Section):
     mode: Annotated[str, one_of(*MODES)]
     levels: Annotated[int | None, at_least(1)]
     explore: Annotated[str, one_of(*TASK_EXPLORERS)]
+    uniform_share: Annotated[float, unit()]
     latent: ExplorerConfig  # the cells of solve.explore=latent (conf/explorer/latent.yaml)
 
     def check(self, prefix: str) -> None:
+        if self.uniform_share > 0 and self.explore == "epsilon":
+            raise ConfigError(
+                f"{prefix}.uniform_share={self.uniform_share} leaves part of a directed ε-share "
+                f"uniform, and {prefix}.explore=epsilon is uniform already: set "
+                f"{prefix}.explore=frontier or latent, or leave {prefix}.uniform_share=0"
+            )
         if self.explore != "epsilon" and self.mode == "random_walk":
             raise ConfigError(
                 f"{prefix}.explore={self.explore} directs the ε-share of a learner's decisions; "
@@ -105,6 +112,8 @@ class TaskRunConfig:
     actions: str = "primitives"
     mode: str = "dqn"
     explore: str = "epsilon"
+    uniform_share: float = 0.0
+    """The share of a directed ε-share's decisions left uniform over the whole action set."""
     latent: ExplorerConfig | None = None
     """The cells of ``solve.explore=latent``."""
     dag_spec: str | None = None
@@ -143,6 +152,7 @@ class TaskRunConfig:
             mode=s.solve.mode,
             actions=s.solve.actions,
             explore=s.solve.explore,
+            uniform_share=s.solve.uniform_share,
             latent=s.solve.latent,
             dag_spec=s.dag,
             runs_root=Path(s.runs_root),

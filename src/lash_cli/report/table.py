@@ -74,6 +74,8 @@ def method_label(m: dict[str, Any]) -> str:
             label += ", planned task policy"
         if m.get("explore", "epsilon") != "epsilon":
             label += f", {m['explore']} task exploration"
+            if m.get("uniform_share"):
+                label += f" ({m['uniform_share']:.0%} uniform)"
         return label + (" random walk" if method == "lash_random_walk" else "")
     label = BASELINE_NAMES.get(method, str(method))
     return label + (" at equal total steps" if m.get("equal_total") else "")

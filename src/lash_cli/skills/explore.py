@@ -201,7 +201,8 @@ class DirectedAgent:
     frames that a table would alias or key badly; its ε-decisions are uniform until the cells
     are calibrated. (The primitives come first in the action sets it accepts, augmented and
     primitives; over the whole set the frontier spends its steps trying every skill from every
-    state.)"""
+    state.) ``uniform_share`` of the ε-decisions stay uniform over the whole action set, so
+    that the skills' reach is not left to the greedy decisions alone."""
 
     def __init__(
         self,
@@ -212,12 +213,13 @@ class DirectedAgent:
         rng: np.random.Generator,
         model: OutcomeModel | None = None,
         cells: LatentCells | None = None,
+        uniform_share: float = 0.0,
     ) -> None:
         """``model``: the agent's own outcome model, fed by its ``observe`` (the planned
         agent's), read here rather than recorded twice; None: a model of its own (of cells,
         with ``cells``)."""
         self.agent, self.n_primitives, self.epsilon, self.rng = agent, n_primitives, epsilon, rng
-        self.n_actions = agent.n_actions
+        self.n_actions, self.uniform_share = agent.n_actions, uniform_share
         self.cells = cells
         self.owns_model = model is None or cells is not None
         if self.owns_model:
@@ -233,6 +235,8 @@ class DirectedAgent:
     def act(self, obs: np.ndarray, step: int) -> int:
         if self.rng.random() >= self.epsilon(step):
             return self.agent.greedy(obs, 0.0)
+        if self.uniform_share > 0 and self.rng.random() < self.uniform_share:
+            return int(self.rng.integers(self.n_actions))
         if self.cells is None:
             return self.explorer.choose(obs, self.n_primitives, self.rng)
         if self.cells.calibrating(obs):
