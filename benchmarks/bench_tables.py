@@ -274,6 +274,7 @@ GRID_LEARNERS = {
     "doorkey16_grid: timed, the run's experience, 1 per decision": "doorkey16_grid_timed",
     "doorkey16_grid: as above, one level at 0.25× steps": "doorkey16_grid_front",
     "keycorridor_s3r3: timed, the run's experience, 1 per decision": "keycorridor_s3r3_timed",
+    "keycorridor_s3r3: as above, one level at 0.25× steps": "keycorridor_s3r3_front",
     "multiroom_n4s5: timed, the run's experience, 1 per decision": "multiroom_n4s5_timed",
 }
 """Discover runs by the deep path (explorer=latent, skills.learner=timed) from the grid."""
