@@ -91,6 +91,7 @@ FRONT_FILES = {
     "doorkey16_egocentric_front_width.csv": ("1 level, 0.25× steps, solve.latent.cell=0.0625", ""),
     "presets_keycorridor_s3r3_deep.csv": ("3 levels, 1× steps", ""),
     "keycorridor_s3r3_front.csv": ("1 level, 0.25× steps", "total of 1 level, 0.25×"),
+    "doorkey16_grid_mixed.csv": ("1 level, 0.25× steps", ""),
 }
 
 
@@ -153,6 +154,15 @@ TABLES: dict[str, Spec] = {
         ("doorkey16_grid_front.csv",),
         variant=_front_variant,
         paired="LaSH 1-level, latent task exploration (variant=1 level, 0.25× steps)",
+    ),
+    # the same DAGs made afresh (identical to the front's) with half of the task's ε-share
+    # uniform (solve.uniform_share=0.5), beside the uniform and directed ε-shares and the
+    # control baseline=latent, every row against the mixed one
+    "doorkey16_grid_mixed": Spec(
+        ("doorkey16_grid_front.csv", "doorkey16_grid_mixed.csv"),
+        keep=lambda row: row["method"] in ("lash", "latent"),
+        variant=_front_variant,
+        paired="LaSH 1-level, latent task exploration (50% uniform) (variant=1 level, 0.25× steps)",
     ),
     # the task critic's target on the same DAGs: the default Bellman target against the
     # consistent operator, clipped targets and a shorter discount (agent.*), beside DQN
