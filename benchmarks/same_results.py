@@ -9,6 +9,7 @@ checks the task code alone.
     python benchmarks/same_results.py --old ../old-venv/bin/lash --new .venv/bin/lash
     python benchmarks/same_results.py --old A --new B --only baseline_dqn baseline_rnd
     python benchmarks/same_results.py --old A --new B --allow-added  # new metrics fields
+    python benchmarks/same_results.py --metrics OLD.json NEW.json ...  # written runs, pair by pair
 """
 
 from __future__ import annotations
@@ -103,10 +104,25 @@ def run(lash: str, args: list[str], folder: Path) -> float:
     return time.time() - t0
 
 
+def compare_metrics(paths: list[Path]) -> None:
+    """Runs already written (say, a DAG made again for a later table): each pair of metrics.json,
+    old then new, compared without wall-clock fields."""
+    if len(paths) % 2:
+        sys.exit(f"--metrics takes pairs OLD NEW; got {len(paths)} files")
+    same = True
+    for old, new in zip(paths[::2], paths[1::2], strict=True):
+        a, b = (without_times(json.loads(path.read_text())) for path in (old, new))
+        diff = first_difference(a, b, "metrics")
+        same = same and diff is None
+        print(f"{new}: {'identical' if diff is None else f'DIFFERENT at {diff}'} to {old}")
+    sys.exit(0 if same else 1)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--old", required=True, help="the reference lash executable")
-    p.add_argument("--new", required=True, help="the lash executable to check")
+    p.add_argument("--metrics", nargs="+", type=Path, help="compare written metrics.json pairs")
+    p.add_argument("--old", help="the reference lash executable")
+    p.add_argument("--new", help="the lash executable to check")
     p.add_argument("--out", type=Path, default=Path("outputs/same_results"))
     p.add_argument("--only", nargs="*", choices=sorted(COMMANDS), help="a subset of the runs")
     p.add_argument("--fresh-new", action="store_true", help="rerun the new side even if done")
@@ -114,6 +130,10 @@ def main() -> None:
         "--allow-added", action="store_true", help="metrics keys only the new side writes are fine"
     )
     args = p.parse_args()
+    if args.metrics:
+        compare_metrics(args.metrics)
+    if not (args.old and args.new):
+        p.error("--old and --new are both needed (or --metrics OLD NEW ...)")
     names = args.only or list(COMMANDS)
     if any(n.startswith("solve") for n in names) and DOORKEY8_DAG not in names:
         names.insert(0, DOORKEY8_DAG)
