@@ -21,7 +21,8 @@
 # the row whose path is <task>/lash/seed<s>, or lash/seed<s> in a CSV of one task), so no DAG is
 # made for them.
 # DISCOVER="skills.learner=dqn" adds overrides to every discover run; TASKS="doorkey16_goal"
-# keeps only those task presets (DAGs are still made for their env). LAYOUTS="0 1 2 3 4" runs every
+# keeps only those task presets (DAGs are still made for their env); doorkey16_grid's other tasks
+# run on its DAGs when named: TASKS="doorkey16_grid doorkey16_grid_key doorkey16_grid_goal". LAYOUTS="0 1 2 3 4" runs every
 # env preset on each env.layout_seed, in folders .../layout<L>/... (unset: the preset's own layout).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -65,6 +66,12 @@ jobs() {
       echo "$ROOT/dags/$env$at/seed$s discover $preset seed=$s levels=3${DISCOVER:+ $DISCOVER}"
     done
     exps=$env; [[ $env == doorkey16_short ]] && exps="doorkey16_short doorkey16_goal"
+    # doorkey16_grid's other tasks, on its DAGs, only when TASKS names them
+    if [[ $env == doorkey16_grid ]]; then
+      for t in doorkey16_grid_key doorkey16_grid_goal; do
+        [[ " $TASKS " == *" $t "* ]] && exps+=" $t"
+      done
+    fi
     [[ $env == fourrooms ]] && exps=""
     for exp in $exps; do
       [[ -z $TASKS || " $TASKS " == *" $exp "* ]] || continue
