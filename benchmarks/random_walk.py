@@ -6,6 +6,8 @@ real executable and reads each run's metrics.json.
 
     python benchmarks/random_walk.py --presets keycorridor_s3r3 unlockpickup --seeds 20 \
         --out benchmarks/results/random_walk.json
+
+An existing --out keeps its rows of the other presets; the presets run here replace theirs.
 """
 
 from __future__ import annotations
@@ -37,6 +39,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--lash", default=str(Path(sys.executable).with_name("lash")))
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args(argv)
+    kept = []
+    if args.out and args.out.is_file():
+        kept = [
+            r for r in json.loads(args.out.read_text())["rows"] if r["preset"] not in args.presets
+        ]
     rows = []
     root = Path(tempfile.mkdtemp(prefix="random_walk_"))
     try:
@@ -64,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
             }
             rows.append(row)
             if args.out:  # after every preset: a crash keeps what was measured
-                args.out.write_text(json.dumps({"rows": rows}, indent=1) + "\n")
+                args.out.write_text(json.dumps({"rows": [*kept, *rows]}, indent=1) + "\n")
             median = "-" if not steps else f"{row['median_first_success']:,.0f}"
             print(
                 f"{preset:22s} budget {row['budget']:>8,}: {len(steps)}/{args.seeds} seeds "
