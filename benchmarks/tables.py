@@ -27,7 +27,7 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from lash_cli.report import paired
+from lash_cli.report import paired, suite
 from lash_cli.report import table as tab
 from lash_cli.report.collect import RunRecord
 
@@ -55,6 +55,7 @@ class Spec:
     group_by: tuple[str, ...] = ()
     variant: Callable[[str, dict[str, str]], str] | None = None  # (records file, row) → name
     paired: str | None = None  # evaluate's paired=: each row against this one, run by run
+    suite: str | None = None  # evaluate's suite=: every task of a world, discovery paid once
 
     @property
     def columns(self) -> tuple[str, ...]:
@@ -528,6 +529,9 @@ def render(spec: Spec) -> str:
     if spec.paired:
         compared = paired.compare(read(spec), spec.paired, spec.columns, spec.pooled)
         lines.append(paired.to_markdown(compared, level="####"))
+    if spec.suite:
+        together = suite.summarize(read(spec), spec.suite, spec.columns, spec.pooled)
+        lines.append(suite.to_markdown(*together, level="####"))
     return "\n".join(lines)
 
 

@@ -9,6 +9,7 @@ sort: env                  # env (LaSH first, then baselines) or a column, e.g. 
 layouts: separate          # separate: a table per layout_seed | pooled: one row over every layout (figures stay per layout)
 only_env: null             # keep runs of this env name (fourrooms, doorkey) or env label
 paired: null               # first, or a row's name: every row against it, run by run over the (layout, seed) pairs both ran (paired.md)
+suite: null                # first, or a row's name: every task of a world together, a DAG's discovery counted once per seed, each row against it (suite.md)
 figures: true
 discover_figures: 1        # discover runs per env whose eigenvectors, skills and walks are drawn
 walk_steps: 20000          # primitive steps of each random walk in the visitation figure
@@ -33,3 +34,4 @@ hydra:
         lash evaluate runs=outputs/bench group_by=[levels]
         lash evaluate runs=outputs/bench layouts=pooled       # rows over layout_seed 0..4 together
         lash evaluate runs=outputs/bench layouts=pooled paired=first   # each row against the first, seed by seed
+        lash evaluate runs=outputs/bench suite=first   # all tasks of a world together, discovery paid once

@@ -292,3 +292,95 @@ def test_evaluate_cli_writes_the_paired_table(run_lash, tmp_path):
     assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
     assert "paired='nobody' is not a row" in out.stderr
     assert not (tmp_path / "ev2" / "results.md").exists()  # refused before any table is written
+
+
+def suite_runs(root: Path) -> None:
+    """LaSH on one DAG per seed (500 discovery steps) and DQN, on two tasks of one world; LaSH's
+    seed 3 ran one task only."""
+    goal = {**ENV, "task": "reach_goal"}
+    lash = {"command": "solve", "method": "lash", "levels": 1, "pretrain_env_steps": 500}
+    steps = {  # seed: (LaSH door, LaSH goal, DQN door, DQN goal); None: never
+        0: (10, 100, 300, 400),
+        1: (20, None, 200, 900),
+        2: (30, 200, 150, 150),
+    }
+    for seed, (ld, lg, dd, dg) in steps.items():
+        for name, env, first, extra in (
+            ("lash_door", ENV, ld, lash),
+            ("lash_goal", goal, lg, lash),
+            ("dqn_door", ENV, dd, {}),
+            ("dqn_goal", goal, dg, {}),
+        ):
+            write_run(
+                root,
+                f"{name}{seed}",
+                env=env,
+                seed=seed,
+                success=first is not None,
+                first_success_step=first,
+                first_success_step_total=first and first + extra.get("pretrain_env_steps", 0),
+                final_success_rate=1.0 if first else 0.0,
+                **extra,
+                dag=f"dags/seed{seed}" if extra else None,
+            )
+    write_run(root, "lash_door3", env=ENV, seed=3, success=True, first_success_step=5,
+              first_success_step_total=505, **lash)  # fmt: skip
+
+
+def test_suite_sums_every_task_of_a_world_and_pays_a_dags_discovery_once(tmp_path):
+    from lash_cli.report.suite import summarize, to_markdown
+
+    suite_runs(tmp_path)
+    runs, _ = collect([str(tmp_path)])
+    rows, compared = summarize(runs, "first")
+    by = {r["method"]: r for r in rows}
+    assert list(by) == ["LaSH 1-level", "DQN"]  # LaSH first
+    lash, dqn = by["LaSH 1-level"], by["DQN"]
+    assert lash["env"] == "doorkey-16 T=100" and lash["tasks"] == ["open_door", "reach_goal"]
+    # seed 3 has no goal run: left out; seed 1 never reached the goal
+    assert (lash["seeds"], lash["solved"]) == (3, 2)
+    assert lash["steps_median"] == 230  # sums 110, inf, 230
+    assert lash["total_median"] == 730  # 500 discovery steps once per seed, not per task
+    assert (dqn["seeds"], dqn["solved"], dqn["steps_median"], dqn["total_median"]) == (
+        3, 3, 700, 700,
+    )  # fmt: skip
+    assert lash["final_success_rate"] == pytest.approx(5 / 6)
+    (row,) = compared
+    assert (row["row"], row["against"], row["seeds"]) == ("DQN", "LaSH 1-level", 3)
+    # DQN's sums 700, 1,100, 300 against LaSH's 110, never, 230; with discovery 610, never, 730
+    assert row["total"] == (2, 1, 0) and row["alone"] == (1, 2, 0)
+    md = to_markdown(rows, compared)
+    assert "### doorkey-16 T=100: every task of the world" in md
+    assert "| LaSH 1-level | 3 | open_door, reach_goal | 2/3 | 230 | 730 | 83% |" in md
+    assert "| DQN | LaSH 1-level | 3 | 2 / 1 / 0, 1.000 | 1 / 2 / 0, 1.000 |" in md
+
+
+def test_suite_refuses_two_dags_in_one_seed_and_an_unknown_row(tmp_path):
+    from lash_cli.core.errors import ConfigError
+    from lash_cli.report.suite import summarize
+
+    suite_runs(tmp_path)
+    other = {**ENV, "task": "reach_goal"}
+    write_run(tmp_path, "lash_goal3", env=other, seed=3, command="solve", method="lash",
+              levels=1, pretrain_env_steps=900, dag="dags/another")  # fmt: skip
+    runs, _ = collect([str(tmp_path)])
+    with pytest.raises(ConfigError, match="'LaSH 1-level' used 2 DAGs at layout 0 seed 3"):
+        summarize(runs)
+    with pytest.raises(ConfigError, match="suite='LaSH 2-level' is not a row"):
+        summarize(runs, "LaSH 2-level")
+
+
+def test_evaluate_cli_writes_the_suite_table(run_lash, tmp_path):
+    suite_runs(tmp_path / "runs")
+    args = ("evaluate", f"runs={tmp_path / 'runs'}", "figures=false")
+    out = run_lash(*args, "suite=first", "hydra.run.dir=ev")
+    assert out.returncode == 0, out.stderr
+    assert "suite.md" in out.stdout and "a DAG's discovery counted once" in out.stdout
+    md = (tmp_path / "ev" / "suite.md").read_text()
+    assert "| LaSH 1-level | 3 | open_door, reach_goal | 2/3 | 230 | 730 |" in md
+    result = json.loads((tmp_path / "ev" / "results.json").read_text())
+    assert [r["row"] for r in result["suite"]["paired"]] == ["DQN"]
+    out = run_lash(*args, "suite=nobody", "hydra.run.dir=ev2")
+    assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
+    assert "suite='nobody' is not a row" in out.stderr
+    assert not (tmp_path / "ev2" / "results.md").exists()

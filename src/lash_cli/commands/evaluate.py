@@ -25,5 +25,6 @@ def app(cfg: DictConfig) -> None:
     console.print(
         f"[green]results:[/green] {out}/results.md, results.csv, results.json"
         + (", paired.md" if result["paired"] else "")
+        + (", suite.md" if result["suite"] and result["suite"]["rows"] else "")
         + f" and {len(result['figures'])} figures in {out}/figures"
     )

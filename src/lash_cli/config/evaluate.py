@@ -19,6 +19,7 @@ class EvaluateConfig(Section):
     layouts: Annotated[str, one_of("separate", "pooled")]
     only_env: str | None
     paired: str | None
+    suite: str | None
     figures: bool
     discover_figures: Annotated[int, at_least(0)]
     walk_steps: Annotated[int, at_least(0)]

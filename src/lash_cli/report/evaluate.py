@@ -15,6 +15,7 @@ from rich.table import Table
 from lash_cli.config.evaluate import EvaluateConfig
 from lash_cli.core.errors import ConfigError
 from lash_cli.report import paired as pair
+from lash_cli.report import suite as tasks_together
 from lash_cli.report import table as tab
 from lash_cli.report.collect import RunRecord, collect
 from lash_cli.runs import atomic_write_text, write_json
@@ -49,6 +50,26 @@ def rich_paired(rows: list[dict[str, Any]]) -> list[Table]:
     return tables
 
 
+def rich_suite(rows: list[dict[str, Any]], compared: list[dict[str, Any]]) -> list[Table]:
+    tables = []
+    for world in dict.fromkeys(r["env"] for r in rows):
+        mine = [r for r in rows if r["env"] == world]
+        theirs = [r for r in compared if r["env"] == world]
+        for title, headers, cells in (
+            ("every task", tasks_together.HEADERS, tasks_together.display_rows(mine)),
+            ("paired", tasks_together.PAIRED_HEADERS, tasks_together.display_paired(theirs)),
+        ):
+            if not cells:
+                continue
+            t = Table(title=f"{world}: {title}, a DAG's discovery counted once per seed")
+            for i, h in enumerate(headers):
+                t.add_column(h, justify="left" if i < 2 else "right")
+            for c in cells:
+                t.add_row(*c)
+            tables.append(t)
+    return tables
+
+
 def evaluate(cfg: EvaluateConfig, out: Path, console: Console) -> dict[str, Any]:
     allowed_sort = {"env", "method", *tab.COLUMNS, *cfg.group_by}
     if cfg.sort not in allowed_sort:
@@ -72,6 +93,9 @@ def evaluate(cfg: EvaluateConfig, out: Path, console: Console) -> dict[str, Any]
     rows = tab.summarize(records, cfg.group_by, cfg.seed, cfg.resamples, pooled)
     rows = tab.sort_rows(rows, cfg.sort)
     compared = pair.compare(records, cfg.paired, cfg.group_by, pooled) if cfg.paired else []
+    suite = (
+        tasks_together.summarize(records, cfg.suite, cfg.group_by, pooled) if cfg.suite else None
+    )
     envs = list(dict.fromkeys(r["env"] for r in rows))
     if len(envs) > 1:
         console.print(f"runs of {len(envs)} envs: one table per env")
@@ -85,6 +109,10 @@ def evaluate(cfg: EvaluateConfig, out: Path, console: Console) -> dict[str, Any]
         console.print(t)
     if compared:
         atomic_write_text(out / "paired.md", pair.to_markdown(compared))
+    if suite and suite[0]:
+        for t in rich_suite(*suite):
+            console.print(t)
+        atomic_write_text(out / "suite.md", tasks_together.to_markdown(*suite))
     figures = draw_figures(cfg, records, out, console) if cfg.figures else []
     result = {
         "schema_version": 1,
@@ -93,6 +121,7 @@ def evaluate(cfg: EvaluateConfig, out: Path, console: Console) -> dict[str, Any]
         "group_by": cfg.group_by,
         "rows": public,
         "paired": compared,
+        "suite": {"rows": suite[0], "paired": suite[1]} if suite else None,
         "n_runs": len(records),
         "skipped": [{"path": str(p), "reason": why} for p, why in skipped],
         "figures": [str(f) for f in figures],

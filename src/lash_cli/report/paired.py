@@ -43,7 +43,7 @@ def _first_total(m: dict[str, Any]) -> float:
     return float(m["first_success_step_total"]) if m["success"] else math.inf
 
 
-def _count(pairs: list[tuple[float, float]]) -> tuple[int, int, int]:
+def count(pairs: list[tuple[float, float]]) -> tuple[int, int, int]:
     """How many pairs (a, b) have a < b, a > b and a == b (two runs that never succeeded tie)."""
     return (
         sum(a < b for a, b in pairs),
@@ -52,7 +52,7 @@ def _count(pairs: list[tuple[float, float]]) -> tuple[int, int, int]:
     )
 
 
-def _sign_test(wins: int, losses: int) -> float | None:
+def sign_test(wins: int, losses: int) -> float | None:
     """Two-sided exact sign test over the pairs that are not tied."""
     n = wins + losses
     return float(stats.binomtest(wins, n, 0.5).pvalue) if n else None
@@ -101,10 +101,10 @@ def compare(
                 continue
             shared = sorted(set(rows[label]) & set(base), key=repr)
             pairs = [(rows[label][k], base[k]) for k in shared]
-            sooner, later, tied = _count([(_first(a), _first(b)) for a, b in pairs])
-            total = _count([(_first_total(a), _first_total(b)) for a, b in pairs])
+            sooner, later, tied = count([(_first(a), _first(b)) for a, b in pairs])
+            total = count([(_first_total(a), _first_total(b)) for a, b in pairs])
             finals = [(a["final_success_rate"], b["final_success_rate"]) for a, b in pairs]
-            lower, higher, even = _count(finals)
+            lower, higher, even = count(finals)
             final = [a - b for a, b in finals]
             out.append(
                 {
@@ -115,11 +115,11 @@ def compare(
                     "sooner": sooner,
                     "later": later,
                     "tied": tied,
-                    "sign_p": _sign_test(sooner, later),
+                    "sign_p": sign_test(sooner, later),
                     "total_sooner": total[0],
                     "total_later": total[1],
                     "total_tied": total[2],
-                    "total_sign_p": _sign_test(total[0], total[1]),
+                    "total_sign_p": sign_test(total[0], total[1]),
                     "final_higher": higher,
                     "final_lower": lower,
                     "final_tied": even,

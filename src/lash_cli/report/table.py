@@ -87,8 +87,9 @@ def method_rank(m: dict[str, Any]) -> int:
     return METHOD_ORDER.index(method) if method in METHOD_ORDER else len(METHOD_ORDER)
 
 
-def env_label(m: dict[str, Any], pooled: bool = False) -> str:
-    """The task a run was on; ``pooled``: any layout of it."""
+def env_label(m: dict[str, Any], pooled: bool = False, task: bool = True) -> str:
+    """The task a run was on; ``pooled``: any layout of it; ``task=False``: its world, for
+    every task of it."""
     e = m.get("env", {})
     size = f"-{e.get('size')}" if e.get("name") == "doorkey" else ""
     layout = f" layout {e.get('layout_seed')}" if e.get("layout_seed") else ""
@@ -98,7 +99,8 @@ def env_label(m: dict[str, Any], pooled: bool = False) -> str:
     layout = " (pooled layouts)" if pooled else layout
     seen = f" ({e['obs']})" if e.get("obs", "compact") != "compact" else ""
     name = e.get("id") or e.get("name")
-    return f"{name}{size}{layout}{seen} {e.get('task')} T={e.get('max_steps')}"
+    what = f" {e.get('task')}" if task else ""
+    return f"{name}{size}{layout}{seen}{what} T={e.get('max_steps')}"
 
 
 def lookup(record: RunRecord, key: str) -> Any:
