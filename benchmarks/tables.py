@@ -165,6 +165,18 @@ TABLES: dict[str, Spec] = {
         variant=_front_variant,
         paired="LaSH 1-level, latent task exploration (50% uniform) (variant=1 level, 0.25× steps)",
     ),
+    # the front's DAGs of seeds 0-4 on every task of their world (key, door, goal), LaSH with
+    # the uniform and the half-uniform ε-share against the control baseline=latent at each
+    # task's budget: per task, and the tasks together with the DAG's discovery paid once
+    "doorkey16_grid_tasks": Spec(
+        ("doorkey16_grid_front.csv", "doorkey16_grid_mixed.csv", "doorkey16_grid_tasks.csv"),
+        keep=lambda row: (
+            row["path"].split("/")[1] in ("lash", "lash_latent_mixed", "latent")
+            and int(row["seed"]) < 5
+        ),
+        paired="first",
+        suite="first",
+    ),
     # the task critic's target on the same DAGs: the default Bellman target against the
     # consistent operator, clipped targets and a shorter discount (agent.*), beside DQN
     "doorkey16_grid_task_target": Spec(
