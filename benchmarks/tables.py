@@ -92,6 +92,7 @@ FRONT_FILES = {
     "doorkey16_egocentric_front_width.csv": ("1 level, 0.25× steps, solve.latent.cell=0.0625", ""),
     "presets_keycorridor_s3r3_deep.csv": ("3 levels, 1× steps", ""),
     "keycorridor_s3r3_front.csv": ("1 level, 0.25× steps", "total of 1 level, 0.25×"),
+    "keycorridor_s3r3_front_rnd_dceo.csv": ("1 level, 0.25× steps", "total of 1 level, 0.25×"),
     "doorkey16_grid_mixed.csv": ("1 level, 0.25× steps", ""),
 }
 
@@ -233,7 +234,11 @@ TABLES: dict[str, Spec] = {
     # the grid front's discovery budget on KeyCorridor: one level at 0.25× steps against the
     # deep path's three levels at 1×, beside the baselines given its total
     "keycorridor_s3r3_front": Spec(
-        ("presets_keycorridor_s3r3_deep.csv", "keycorridor_s3r3_front.csv"),
+        (
+            "presets_keycorridor_s3r3_deep.csv",
+            "keycorridor_s3r3_front.csv",
+            "keycorridor_s3r3_front_rnd_dceo.csv",
+        ),
         variant=_front_variant,
         paired="LaSH 1-level (variant=1 level, 0.25× steps)",
     ),
