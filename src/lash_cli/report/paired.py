@@ -32,7 +32,7 @@ def row_label(method: str, values: Sequence[Any], group_by: Sequence[str]) -> st
     return f"{method} ({extra})" if extra else method
 
 
-def _first(m: dict[str, Any]) -> float:
+def first_step(m: dict[str, Any]) -> float:
     """A run's first success step; a run that never succeeded comes after every one that did."""
     return float(m["first_success_step"]) if m["success"] else math.inf
 
@@ -101,7 +101,7 @@ def compare(
                 continue
             shared = sorted(set(rows[label]) & set(base), key=repr)
             pairs = [(rows[label][k], base[k]) for k in shared]
-            sooner, later, tied = count([(_first(a), _first(b)) for a, b in pairs])
+            sooner, later, tied = count([(first_step(a), first_step(b)) for a, b in pairs])
             total = count([(_first_total(a), _first_total(b)) for a, b in pairs])
             finals = [(a["final_success_rate"], b["final_success_rate"]) for a, b in pairs]
             lower, higher, even = count(finals)

@@ -37,10 +37,6 @@ PAIRED_HEADERS = (
 Runs = dict[tuple[Any, Any], dict[str, dict[str, Any]]]  # (layout, seed) → task → metrics
 
 
-def _first(m: dict[str, Any]) -> float:
-    return float(m["first_success_step"]) if m["success"] else math.inf
-
-
 def _discovery(label: str, key: tuple[Any, Any], runs: dict[str, dict[str, Any]]) -> float:
     """The discovery steps of the one DAG a seed's tasks used (none for a baseline); a seed whose
     tasks used two DAGs is refused, since each would have to be paid for."""
@@ -106,7 +102,7 @@ def summarize(
             whole = {k: v for k, v in worlds[world][label].items() if set(v) == tasks[world]}
             if not whole:
                 continue
-            steps = {k: sum(_first(m) for m in v.values()) for k, v in whole.items()}
+            steps = {k: sum(pair.first_step(m) for m in v.values()) for k, v in whole.items()}
             costs[label] = {
                 k: (steps[k], steps[k] + _discovery(label, k, v)) for k, v in whole.items()
             }
