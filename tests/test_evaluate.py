@@ -372,14 +372,21 @@ def test_suite_refuses_two_dags_in_one_seed_and_an_unknown_row(tmp_path):
 
 def test_evaluate_cli_writes_the_suite_table(run_lash, tmp_path):
     suite_runs(tmp_path / "runs")
+    for task in ("open_door", "reach_goal"):  # a row that never succeeds: its medians are null
+        write_run(tmp_path / "runs", f"random_{task}", method="random", env={**ENV, "task": task})
     args = ("evaluate", f"runs={tmp_path / 'runs'}", "figures=false")
     out = run_lash(*args, "suite=first", "hydra.run.dir=ev")
     assert out.returncode == 0, out.stderr
     assert "suite.md" in out.stdout and "a DAG's discovery counted once" in out.stdout
     md = (tmp_path / "ev" / "suite.md").read_text()
     assert "| LaSH 1-level | 3 | open_door, reach_goal | 2/3 | 230 | 730 |" in md
-    result = json.loads((tmp_path / "ev" / "results.json").read_text())
-    assert [r["row"] for r in result["suite"]["paired"]] == ["DQN"]
+    text = (tmp_path / "ev" / "results.json").read_text()
+    assert "Infinity" not in text  # a median over unsolved seeds is null: valid JSON
+    result = json.loads(text)
+    assert [r["row"] for r in result["suite"]["paired"]] == ["DQN", "Primitives (random walk)"]
+    walk = result["suite"]["rows"][-1]
+    assert walk["method"] == "Primitives (random walk)" and walk["total_median"] is None
+    assert "| Primitives (random walk) | 1 | open_door, reach_goal | 0/1 | not every task |" in md
     out = run_lash(*args, "suite=nobody", "hydra.run.dir=ev2")
     assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
     assert "suite='nobody' is not a row" in out.stderr

@@ -114,8 +114,8 @@ def summarize(
                     "tasks": sorted(tasks[world]),
                     "seeds": len(whole),
                     "solved": sum(math.isfinite(s) for s in steps.values()),
-                    "steps_median": float(np.median(list(steps.values()))),
-                    "total_median": float(np.median([t for _, t in costs[label].values()])),
+                    "steps_median": _median(list(steps.values())),
+                    "total_median": _median([t for _, t in costs[label].values()]),
                     "final_success_rate": float(np.mean(finals)),
                 }
             )
@@ -143,8 +143,15 @@ def summarize(
     return rows, compared
 
 
-def _steps(v: float) -> str:
-    return f"{v:,.0f}" if math.isfinite(v) else "not every task"
+def _median(sums: list[float]) -> float | None:
+    """A median over seeds; None (valid JSON, unlike infinity) when it falls on a seed that did
+    not solve every task."""
+    m = float(np.median(sums))
+    return m if math.isfinite(m) else None
+
+
+def _steps(v: float | None) -> str:
+    return "not every task" if v is None else f"{v:,.0f}"
 
 
 def _counts(c: Sequence[int], p: float | None) -> str:
