@@ -161,8 +161,8 @@ def grid_figure(
     norm: Any = None
     if log_scale and finite.size and finite.max() > 0:
         norm = matplotlib.colors.LogNorm(vmin=max(finite[finite > 0].min(), 1e-12), vmax=hi)
-    cmap = matplotlib.colormaps["viridis"].copy()
-    cmap.set_bad((1, 1, 1, 0))  # transparent: the walls drawn below stay visible
+    # transparent: the walls drawn below stay visible
+    cmap = matplotlib.colormaps["viridis"].with_extremes(bad=(1, 1, 1, 0))
     image = None
     for ax, (name, _), grid in zip(axes[0], panels, grids, strict=True):
         world.draw_under(ax)

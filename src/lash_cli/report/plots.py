@@ -81,8 +81,8 @@ def heat_rows(
 
     panels = _panels(graph)
     fig, axes = _heat_axes(len(rows), len(panels))
-    colormap = matplotlib.colormaps[cmap].copy()
-    colormap.set_bad((1, 1, 1, 0))  # transparent: the walls drawn below stay visible
+    # transparent: the walls drawn below stay visible
+    colormap = matplotlib.colormaps[cmap].with_extremes(bad=(1, 1, 1, 0))
     for i, (name, values) in enumerate(rows):
         grids = [cell_grid(graph, values, mask, world.shape, reduce) for _, mask in panels]
         finite = np.concatenate([g[np.isfinite(g)] for g in grids])
@@ -285,7 +285,7 @@ def success_steps_figure(groups: Mapping[str, Sequence[Mapping[str, Any]]], env:
         ok = [m["first_success_step"] for m in runs if m["success"]]
         failed = [m["budget"] for m in runs if not m["success"]]
         if ok:
-            ax.boxplot([ok], positions=[i], vert=False, widths=0.5, showfliers=False)
+            ax.boxplot([ok], positions=[i], orientation="horizontal", widths=0.5, showfliers=False)
         ax.scatter(ok, i + rng.uniform(-0.15, 0.15, len(ok)), s=14, color="tab:blue", zorder=3)
         ax.scatter(
             failed,
