@@ -1,4 +1,5 @@
-"""The real `lash` executable: dispatch, help, completion, bad input, end-to-end discover."""
+"""The `lash` command: dispatch and help (through the installed executable), completion, bad
+input, end-to-end discover."""
 
 import csv
 import json
@@ -15,12 +16,12 @@ from lash_cli.skills.storage import load_dag
 
 
 def test_top_level_help_lists_commands(run_lash):
-    out = run_lash("--help")
+    out = run_lash("--help", process=True)
     assert out.returncode == 0 and "discover" in out.stdout
 
 
 def test_unknown_command_is_one_line(run_lash):
-    out = run_lash("dicsover")
+    out = run_lash("dicsover", process=True)
     assert out.returncode == 2
     assert out.stderr.strip().count("\n") == 0 and "discover" in out.stderr
 
@@ -39,7 +40,7 @@ def test_shell_completion_sees_through_the_subcommand(tmp_path):
     env_line = {"COMP_LINE": "lash discover env=", "COMP_POINT": "18"}
     os.environ.update(env_line)
     try:
-        out = lash("-sc", "query=bash", cwd=tmp_path)
+        out = lash("-sc", "query=bash", cwd=tmp_path, process=True)
     finally:
         for k in env_line:
             os.environ.pop(k)

@@ -1,4 +1,4 @@
-"""Any MiniGrid world through the real executable: discover -> solve -> baseline -> evaluate
+"""Any MiniGrid world through the `lash` command: discover -> solve -> baseline -> evaluate
 with the grid observation and the cnn torso, discovery without ground truth, and one-line
 errors for bad ids and unsupported combinations before any work starts."""
 

@@ -1,4 +1,4 @@
-"""`lash solve` and `lash baseline` through the real executable: every method writes the
+"""`lash solve` and `lash baseline` through the `lash` command: every method writes the
 metrics contract, figures and TensorBoard scalars; bad input is one line and overwrites nothing."""
 
 import hashlib
