@@ -132,7 +132,12 @@ TABLES: dict[str, Spec] = {
     # the same MDP and observation: the deep path against the defaults, DQN and RND at equal
     # total steps
     "doorkey16_grid_deep": Spec(
-        ("doorkey16_grid_lash.csv", "doorkey16_grid_deep.csv", "doorkey16_grid_total.csv"),
+        (
+            "doorkey16_grid_lash.csv",
+            "doorkey16_grid_deep.csv",
+            "doorkey16_grid_deep_seeds67.csv",
+            "doorkey16_grid_total.csv",
+        ),
         variant=lambda name, row: _lash_variant(name, row, "doorkey16_grid_deep"),
     ),
     # the deep path's discovery budget from the grid: 3 levels at 1x against 1 level at 0.25x
