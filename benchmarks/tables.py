@@ -136,6 +136,7 @@ TABLES: dict[str, Spec] = {
             "doorkey16_grid_lash.csv",
             "doorkey16_grid_deep.csv",
             "doorkey16_grid_deep_seeds67.csv",
+            "doorkey16_grid_deep_seeds89.csv",
             "doorkey16_grid_total.csv",
         ),
         variant=lambda name, row: _lash_variant(name, row, "doorkey16_grid_deep"),
