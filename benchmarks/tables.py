@@ -76,7 +76,9 @@ GRID_TARGETS = {
     "doorkey16_grid_gamma095.csv": "agent.gamma=0.95",
     "doorkey16_grid_clip.csv": "agent.clip_targets=true",
     "doorkey16_grid_consistent.csv": "agent.operator=consistent",
+    "doorkey16_grid_consistent_seeds6to9.csv": "agent.operator=consistent",
     "doorkey16_grid_consistent_clip.csv": "agent.operator=consistent, clip_targets=true",
+    "doorkey16_grid_consistent_clip_seeds6to9.csv": "agent.operator=consistent, clip_targets=true",
 }
 
 
@@ -189,10 +191,14 @@ TABLES: dict[str, Spec] = {
     "doorkey16_grid_task_target": Spec(
         (
             "doorkey16_grid_deep.csv",
+            "doorkey16_grid_deep_seeds67.csv",
+            "doorkey16_grid_deep_seeds89.csv",
             "doorkey16_grid_gamma095.csv",
             "doorkey16_grid_clip.csv",
             "doorkey16_grid_consistent.csv",
+            "doorkey16_grid_consistent_seeds6to9.csv",
             "doorkey16_grid_consistent_clip.csv",
+            "doorkey16_grid_consistent_clip_seeds6to9.csv",
         ),
         variant=lambda name, row: (
             "" if row["method"] != "lash" else GRID_TARGETS.get(name, "Bellman target (default)")
