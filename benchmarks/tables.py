@@ -187,6 +187,17 @@ TABLES: dict[str, Spec] = {
         paired="first",
         suite="first",
     ),
+    # the deep path's 3-level DAGs of seeds 6-9 on every task of their world, against the
+    # control baseline=latent at each task's budget, discovery paid once
+    "doorkey16_grid_tasks_deep": Spec(
+        (
+            "doorkey16_grid_deep_seeds67.csv",
+            "doorkey16_grid_deep_seeds89.csv",
+            "doorkey16_grid_tasks_deep.csv",
+        ),
+        paired="first",
+        suite="first",
+    ),
     # the task critic's target on the same DAGs: the default Bellman target against the
     # consistent operator, clipped targets and a shorter discount (agent.*), beside DQN
     "doorkey16_grid_task_target": Spec(
