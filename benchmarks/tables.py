@@ -76,10 +76,18 @@ GRID_TARGETS = {
     "doorkey16_grid_gamma095.csv": "agent.gamma=0.95",
     "doorkey16_grid_clip.csv": "agent.clip_targets=true",
     "doorkey16_grid_consistent.csv": "agent.operator=consistent",
-    "doorkey16_grid_consistent_seeds6to9.csv": "agent.operator=consistent",
     "doorkey16_grid_consistent_clip.csv": "agent.operator=consistent, clip_targets=true",
-    "doorkey16_grid_consistent_clip_seeds6to9.csv": "agent.operator=consistent, clip_targets=true",
 }
+
+# the deep path's doorkey16_grid LaSH runs of seeds 6-9, made later than seeds 0-5
+GRID_DEEP_LATER = ("doorkey16_grid_deep_seeds67.csv", "doorkey16_grid_deep_seeds89.csv")
+
+
+def _grid_target(name: str, row: dict[str, str]) -> str:
+    """A LaSH row's task target, by its records file (later seeds in ``<file>_seeds*.csv``)."""
+    if row["method"] != "lash":
+        return ""
+    return GRID_TARGETS.get(re.sub(r"_seeds\w+\.csv$", ".csv", name), "Bellman target (default)")
 
 
 # each discovery-budget front's records file: (LaSH's discovery and what its solve varied, the
@@ -137,8 +145,7 @@ TABLES: dict[str, Spec] = {
         (
             "doorkey16_grid_lash.csv",
             "doorkey16_grid_deep.csv",
-            "doorkey16_grid_deep_seeds67.csv",
-            "doorkey16_grid_deep_seeds89.csv",
+            *GRID_DEEP_LATER,
             "doorkey16_grid_deep_dqn_total_seeds6to9.csv",
             "doorkey16_grid_total.csv",
         ),
@@ -190,11 +197,7 @@ TABLES: dict[str, Spec] = {
     # the deep path's 3-level DAGs of seeds 6-9 on every task of their world, against the
     # control baseline=latent at each task's budget, discovery paid once
     "doorkey16_grid_tasks_deep": Spec(
-        (
-            "doorkey16_grid_deep_seeds67.csv",
-            "doorkey16_grid_deep_seeds89.csv",
-            "doorkey16_grid_tasks_deep.csv",
-        ),
+        (*GRID_DEEP_LATER, "doorkey16_grid_tasks_deep.csv"),
         paired="first",
         suite="first",
     ),
@@ -203,8 +206,7 @@ TABLES: dict[str, Spec] = {
     "doorkey16_grid_task_target": Spec(
         (
             "doorkey16_grid_deep.csv",
-            "doorkey16_grid_deep_seeds67.csv",
-            "doorkey16_grid_deep_seeds89.csv",
+            *GRID_DEEP_LATER,
             "doorkey16_grid_deep_dqn_total_seeds6to9.csv",
             "doorkey16_grid_gamma095.csv",
             "doorkey16_grid_clip.csv",
@@ -213,9 +215,7 @@ TABLES: dict[str, Spec] = {
             "doorkey16_grid_consistent_clip.csv",
             "doorkey16_grid_consistent_clip_seeds6to9.csv",
         ),
-        variant=lambda name, row: (
-            "" if row["method"] != "lash" else GRID_TARGETS.get(name, "Bellman target (default)")
-        ),
+        variant=_grid_target,
     ),
     # the same on the defaults' DAGs (tables) for doorkey16_goal over layouts, pooled
     "doorkey16_goal_task_target": Spec(
