@@ -94,6 +94,9 @@ def _grid_target(name: str, row: dict[str, str]) -> str:
 # baselines' total budget)
 FRONT_FILES = {
     "doorkey16_grid_deep.csv": ("3 levels, 1× steps", "total of 3 levels, 1×"),
+    "doorkey16_grid_deep_seeds67.csv": ("3 levels, 1× steps", ""),
+    "doorkey16_grid_deep_seeds89.csv": ("3 levels, 1× steps", ""),
+    "doorkey16_grid_deep_dqn_total_seeds6to9.csv": ("", "total of 3 levels, 1×"),
     "doorkey16_grid_total.csv": ("3 levels, 1× steps", "total of 3 levels, 1×"),
     "doorkey16_grid_front.csv": ("1 level, 0.25× steps", "total of 1 level, 0.25×"),
     "doorkey16_grid_front_consistent.csv": ("1 level, 0.25× steps, agent.operator=consistent", ""),
@@ -157,6 +160,8 @@ TABLES: dict[str, Spec] = {
     "doorkey16_grid_front": Spec(
         (
             "doorkey16_grid_deep.csv",
+            *GRID_DEEP_LATER,
+            "doorkey16_grid_deep_dqn_total_seeds6to9.csv",
             "doorkey16_grid_total.csv",
             "doorkey16_grid_front.csv",
             "doorkey16_grid_front_consistent.csv",
