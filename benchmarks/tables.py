@@ -304,6 +304,7 @@ TABLES: dict[str, Spec] = {
             "presets_multiroom_n4s5_dceo_total.csv",
             "presets_multiroom_n4s5_dceo_total_seed1.csv",
             "presets_multiroom_n4s5_dceo_total_seeds23.csv",
+            "presets_multiroom_n4s5_dceo_total_seed4.csv",
             "presets_frontier.csv",
         ),
         keep=lambda row: row["id"] == "MiniGrid-MultiRoom-N4-S5-v1",
