@@ -365,6 +365,68 @@ def skill_optimality(learners: dict[str, str] = SKILL_LEARNERS) -> str:
     return _table([*header, "skills ≥ 0.8", "best skill: picks up key / opens door"], rows)
 
 
+SKILL_PHASE_SETTINGS = {
+    "keycorridor_s3r3: skills.epsilon_end=0.3 against the default 0.05": (
+        "keycorridor_s3r3_timed",
+        "keycorridor_s3r3_eps03",
+    ),
+    "keycorridor_s3r3: skills.explore_mix=0.3 against the default 0.1": (
+        "keycorridor_s3r3_timed",
+        "keycorridor_s3r3_mix03",
+    ),
+}
+"""Deep-path discover runs (explorer=latent, skills.learner=timed) whose skill phase tries more
+of the nodes a state offers (its skill followed less greedily, or more of its decisions left to
+the explorer), against the same seeds' defaults."""
+
+
+def _levels_by_seed(prefix: str) -> dict[int, list[dict]]:
+    runs = (RESULTS / "discover").glob(f"{prefix}_seed*.json")
+    return {int(r.stem.rsplit("_seed", 1)[1]): json.loads(r.read_text())["levels"] for r in runs}
+
+
+def _mean_optimality(level: dict) -> float:
+    return statistics.fmean(s["optimality"] for s in level["skills"])
+
+
+def skill_optimality_paired(pairs: dict[str, tuple[str, str]] = SKILL_PHASE_SETTINGS) -> str:
+    """Two discover settings on the same seeds, per level: the mean optimality of a run's 4
+    skills under each, the difference seed by seed (to the two decimals shown, so a tie is a
+    tie), and the states the level's exploration covered (they differ from level 2 on, as the
+    earlier skills do)."""
+    rows = []
+    for label, (base, variant) in pairs.items():
+        a, b = _levels_by_seed(base), _levels_by_seed(variant)
+        seeds = sorted(set(a) & set(b))
+        for lv in range(len(a[seeds[0]]) if seeds else 0):
+            opt_a = [_mean_optimality(a[s][lv]) for s in seeds]
+            opt_b = [_mean_optimality(b[s][lv]) for s in seeds]
+            diff = [round(y - x, 2) for x, y in zip(opt_a, opt_b, strict=True)]
+            covered = [
+                _int(statistics.fmean(runs[s][lv]["exploration"]["states_covered"] for s in seeds))
+                for runs in (a, b)
+            ]
+            rows.append(
+                [
+                    label,
+                    str(lv + 1),
+                    ", ".join(map(str, seeds)),
+                    f"{statistics.fmean(opt_a):.2f}",
+                    f"{statistics.fmean(opt_b):.2f}",
+                    ", ".join(f"{d:+.2f}" for d in diff),
+                    f"{sum(d > 0 for d in diff)} / {sum(d < 0 for d in diff)}",
+                    " / ".join(covered),
+                ]
+            )
+    header = ["setting", "level", "seeds", "optimality: default", "setting's"]
+    header += [
+        "difference per seed",
+        "higher / lower",
+        "states covered (mean): default / setting's",
+    ]
+    return _table(header, rows)
+
+
 def skill_heads() -> str:
     """benchmarks/skill_heads.py: each time-aware head against the exact Q_t, per replay."""
     rows = []
@@ -575,6 +637,7 @@ BENCH_TABLES: dict[str, Callable[[], str]] = {
     "skill_optimality_layouts": lambda: skill_optimality(LAYOUT_LEARNERS),
     "skill_optimality_egocentric": lambda: skill_optimality(EGOCENTRIC_LEARNERS),
     "skill_optimality_grid": lambda: skill_optimality(GRID_LEARNERS),
+    "skill_optimality_skill_phase": skill_optimality_paired,
     "skill_optimality_purposes": lambda: skill_optimality(_as_learners(PURPOSES)),
     "purpose_discovery": purpose_discovery,
     "purpose_discovery_layouts": lambda: purpose_discovery(PURPOSES_LAYOUTS),
