@@ -401,7 +401,7 @@ def skill_optimality_paired(pairs: dict[str, tuple[str, str]] = SKILL_PHASE_SETT
         for lv in range(len(a[seeds[0]]) if seeds else 0):
             opt_a = [_mean_optimality(a[s][lv]) for s in seeds]
             opt_b = [_mean_optimality(b[s][lv]) for s in seeds]
-            diff = [round(y - x, 2) for x, y in zip(opt_a, opt_b, strict=True)]
+            diff = [round(y - x, 2) + 0.0 for x, y in zip(opt_a, opt_b, strict=True)]  # no -0.00
             covered = [
                 _int(statistics.fmean(runs[s][lv]["exploration"]["states_covered"] for s in seeds))
                 for runs in (a, b)
