@@ -280,11 +280,15 @@ GRID_LEARNERS = {
 """Discover runs by the deep path (explorer=latent, skills.learner=timed) from the grid."""
 
 
-def _discover_levels(prefix: str) -> list[list[dict]]:
-    """The per-level metrics of each discover run in results/discover/<prefix>_seed*.json (the
+def _discover_runs(prefix: str) -> list[tuple[Path, list[dict]]]:
+    """Each discover run in results/discover/<prefix>_seed*.json with its per-level metrics (the
     prefix may hold a glob, as a layout's ``layout*``)."""
     runs = sorted((RESULTS / "discover").glob(f"{prefix}_seed*.json"))
-    return [json.loads(r.read_text())["levels"] for r in runs]
+    return [(r, json.loads(r.read_text())["levels"]) for r in runs]
+
+
+def _discover_levels(prefix: str) -> list[list[dict]]:
+    return [levels for _, levels in _discover_runs(prefix)]
 
 
 PURPOSES = {
@@ -381,8 +385,7 @@ the explorer), against the same seeds' defaults."""
 
 
 def _levels_by_seed(prefix: str) -> dict[int, list[dict]]:
-    runs = (RESULTS / "discover").glob(f"{prefix}_seed*.json")
-    return {int(r.stem.rsplit("_seed", 1)[1]): json.loads(r.read_text())["levels"] for r in runs}
+    return {int(r.stem.rsplit("_seed", 1)[1]): levels for r, levels in _discover_runs(prefix)}
 
 
 def _mean_optimality(level: dict) -> float:
